@@ -1,0 +1,32 @@
+"""`python -m datagen COMMAND`: each command lives in its own module, which provides
+`add_arguments(parser)` and `run(args) -> int`. Modules are imported only when used, so
+`--help` stays fast and a bad input fails before any heavy import."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .errors import ConfigError
+
+#: command -> (module, one-line help)
+COMMANDS = {
+    "modes": ("datagen.cmd_modes", "print the trapped modes of an environment at one frequency"),
+    "field": ("datagen.cmd_field", "write the complex field (frequencies, source depths, ranges) to .npy"),
+    "sensitivity": ("datagen.sensitivity", "Eq. 12 feature sensitivity around the baseline (Fig. 5): PNG + CSV"),
+}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m datagen", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (module, help_) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        p.set_defaults(_module=module)
+        importlib.import_module(module).add_arguments(p)
+    args = parser.parse_args(argv)
+    try:
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2

@@ -1,0 +1,28 @@
+"""One error type for every bad input, so the CLI can print one line and exit non-zero."""
+
+
+class ConfigError(ValueError):
+    """Bad user input: names the field, the value and what is allowed."""
+
+    def __init__(self, field: str, value, allowed: str):
+        self.field, self.value, self.allowed = field, value, allowed
+        super().__init__(f"{field}: got {value!r}; allowed: {allowed}")
+
+
+def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False, unit=""):
+    """Return float(value) if lo <= value <= hi (or open bounds), else raise ConfigError."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(field, value, "a number") from None
+    if v != v:
+        raise ConfigError(field, value, "a finite number")
+    bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
+    bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
+    if bad_lo or bad_hi:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        raise ConfigError(field, value, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
+    return v
