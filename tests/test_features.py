@@ -1,0 +1,142 @@
+import numpy as np
+import pytest
+
+from datagen import features as feat
+from datagen.errors import ConfigError
+from datagen.features import features, minmax, piecewise, segments
+
+
+def reference(x, n_f=20):
+    """Eqs. 2-4 sample by sample, as written in the paper, with the trailing remainder merged into
+    the last segment and 0 for 0/0."""
+    q = np.abs(np.asarray(x)).astype(np.float64).reshape(-1, np.shape(x)[-1])
+    out = np.zeros_like(q)
+    n = q.shape[1]
+    bounds = [(s, s + n_f) for s in range(0, n - n_f + 1, n_f)] or [(0, n)]
+    bounds[-1] = (bounds[-1][0], n)
+    for i, row in enumerate(q):
+        span = row.max() - row.min()
+        tilde = (row - row.min()) / span if span > 0 else np.zeros(n)
+        for lo, hi in bounds:
+            peak = tilde[lo:hi].max()
+            out[i, lo:hi] = tilde[lo:hi] / peak if peak > 0 else 0.0
+    return out.reshape(np.shape(x))
+
+
+@pytest.fixture
+def q():
+    return np.random.default_rng(1).lognormal(size=(40, 101)).astype(np.float32)
+
+
+def test_segments_merge_the_remainder():
+    assert segments(101, 20).tolist() == [0, 20, 40, 60, 80]  # lengths 20, 20, 20, 20, 21
+    assert segments(100, 20).tolist() == [0, 20, 40, 60, 80]
+    assert segments(119, 20).tolist() == [0, 20, 40, 60, 80]
+    assert segments(10, 20).tolist() == [0]
+
+
+@pytest.mark.parametrize("n_f", [1, 7, 10, 20, 25, 101, 150])
+def test_matches_per_sample_reference(q, n_f):
+    np.testing.assert_allclose(features(q, n_f), reference(q, n_f), rtol=2e-6, atol=1e-7)
+
+
+def test_two_steps_equal_the_fused_features(q):
+    np.testing.assert_allclose(piecewise(minmax(q)), features(q), rtol=2e-6, atol=1e-7)
+    np.testing.assert_allclose(minmax(q), reference(q, n_f=101), rtol=2e-6, atol=1e-7)
+
+
+def test_complex_input_uses_the_magnitude(q):
+    phase = np.exp(2j * np.pi * np.random.default_rng(2).random(q.shape))
+    p = (q * phase).astype(np.complex64)
+    np.testing.assert_allclose(features(p), features(q), rtol=1e-5, atol=1e-6)
+
+
+def test_every_segment_peaks_at_exactly_one(q):
+    f = features(q)
+    assert f.min() == 0.0 and f.max() == 1.0
+    for lo, hi in [(0, 20), (20, 40), (40, 60), (60, 80), (80, 101)]:
+        assert np.all(f[:, lo:hi].max(axis=1) == 1.0)
+
+
+def test_200_hz_carries_information(q):
+    # Eq. 4 read literally would give a one-element segment, constant 1.
+    assert np.unique(features(q)[:, 100]).size > 10
+
+
+def test_common_scale_and_offset_are_removed(q):
+    np.testing.assert_allclose(features(3.7 * q + 5.0), features(q), rtol=1e-4, atol=1e-5)
+
+
+def test_per_segment_scale_is_removed_by_piecewise_and_when_min_is_zero(q):
+    s = np.repeat([0.5, 2.0, 7.0, 1.3, 0.2], [20, 20, 20, 20, 21]).astype(np.float32)
+    t = minmax(q)
+    np.testing.assert_allclose(piecewise(t * s), piecewise(t), rtol=1e-6, atol=1e-7)
+    q0 = q.copy()
+    q0[:, 33] = 0.0
+    np.testing.assert_allclose(features(q0 * s), features(q0), rtol=1e-5, atol=1e-6)
+    # with min(q) > 0 the global minimum of Eq. 3 couples the segments: not invariant
+    assert np.abs(features(q * s) - features(q)).max() > 1e-3
+
+
+def test_degenerate_inputs_give_zeros_without_warnings():
+    x = np.ones((3, 101), np.float32)
+    x[1] = 0.0
+    x[2, :40] = 2.0  # segments 3-5 at the global minimum: 0/0 in Eq. 4
+    x[2, 5] = 3.0
+    with np.errstate(all="raise"):
+        f = features(x)
+        assert np.array_equal(f[:2], np.zeros((2, 101)))
+        assert np.all(f[2, 40:] == 0) and f[2, 5] == 1 and f[2, 0] == 0.5 and np.all(f[2, 20:40] == 1)
+        assert np.array_equal(piecewise(np.zeros(101)), np.zeros(101))
+        assert np.array_equal(minmax(np.full(101, 4.0)), np.zeros(101))
+
+
+def test_non_finite_input_is_not_hidden(q):
+    x = q[:2].copy()
+    x[0, 3] = np.nan
+    x[1, 50] = np.inf
+    with np.errstate(invalid="ignore"):  # inf / inf
+        f = features(x)
+    assert np.isnan(f[0]).all() and np.isnan(f[1, 50])
+
+
+@pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])
+def test_output_dtype(q, dtype):
+    f = features(q, dtype=dtype)
+    assert f.dtype == dtype
+    np.testing.assert_allclose(f, reference(q), atol=1e-3 if dtype == np.float16 else 1e-6)
+
+
+@pytest.mark.parametrize("in_dtype", [np.float16, np.float64, np.complex128])
+def test_input_dtypes(q, in_dtype):
+    x = q.astype(in_dtype)
+    np.testing.assert_allclose(features(x), reference(x), rtol=2e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize("shape", [(101,), (2, 3, 101), (0, 101), (5, 17)])
+def test_shapes(shape):
+    x = np.random.default_rng(3).random(shape).astype(np.float32)
+    f = features(x)
+    assert f.shape == shape
+    np.testing.assert_allclose(f, reference(x), rtol=2e-6, atol=1e-7)
+
+
+def test_non_contiguous_input_and_chunk_boundaries(q, monkeypatch):
+    monkeypatch.setattr(feat, "_CHUNK_ROWS", 7)
+    x = np.repeat(q, 2, axis=1)[:, ::2]  # q as a strided view
+    assert not x.flags.c_contiguous
+    np.testing.assert_allclose(features(x), reference(q), rtol=2e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize("kwargs, field", [({"n_f": 0}, "n_f"), ({"n_f": 2.5}, "n_f"),
+                                           ({"dtype": np.int16}, "dtype")])
+def test_bad_arguments(q, kwargs, field):
+    with pytest.raises(ConfigError) as e:
+        features(q, **kwargs)
+    assert e.value.field == field
+
+
+@pytest.mark.parametrize("x", [np.float32(1.0), np.zeros((3, 0))])
+def test_no_frequency_axis(x):
+    with pytest.raises(ConfigError):
+        features(x)
