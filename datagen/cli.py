@@ -1,6 +1,6 @@
 """`python -m datagen COMMAND`: each command lives in its own module, which provides
-`add_arguments(parser)` and `run(args) -> int`. Modules are imported only when used, so
-`--help` stays fast and a bad input fails before any heavy import."""
+`add_arguments(parser)` and `run(args) -> int`. Command modules keep their top-level imports
+light (heavy ones inside `run`), so `--help` stays fast."""
 from __future__ import annotations
 
 import argparse
@@ -15,6 +15,22 @@ COMMANDS = {
     "field": ("datagen.cmd_field", "write the complex field (frequencies, source depths, ranges) to .npy"),
     "sensitivity": ("datagen.sensitivity", "Eq. 12 feature sensitivity around the baseline (Fig. 5): PNG + CSV"),
 }
+
+
+#: the model band of the paper (Hz): frequencies outside it are refused unless --band widens it
+BAND_HZ = (100.0, 200.0)
+
+
+def add_band(p):
+    p.add_argument("--band", nargs=2, type=float, default=BAND_HZ, metavar=("LO", "HI"),
+                   help="allowed frequency band in Hz (default: the paper's 100 200)")
+
+
+def check_band(field: str, freqs_hz, band):
+    lo, hi = band
+    for f in freqs_hz:
+        if not lo <= f <= hi:
+            raise ConfigError(field, float(f), f"[{lo:g}, {hi:g}] Hz (the band; widen it with --band)")
 
 
 def main(argv=None) -> int:

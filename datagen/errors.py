@@ -24,5 +24,5 @@ def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=F
         right = ")" if hi_open else "]"
         lo_s = "-inf" if lo is None else f"{lo:g}"
         hi_s = "inf" if hi is None else f"{hi:g}"
-        raise ConfigError(field, value, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
+        raise ConfigError(field, v, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
     return v

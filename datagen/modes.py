@@ -315,7 +315,7 @@ def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
     # shapes, normalization and the attenuation perturbation at the lossless roots
     w2 = omega2[:, None]
     valid = np.arange(M)[None, :] < count[:, None]
-    lam = np.where(valid, lam, 0.5 * lam_top[:, None])  # padding: any harmless value
+    lam = np.where(valid, lam, lam_top[:, None])  # padding: any value above the cutoff
     sh = _shoot(sub, w2, lam, rho_b, slow2_b, keep=True)
     (ud, vd, ld), (uu, wu, lu) = sh.match
     c = (ud * uu - vd * wu) / (uu**2 + wu**2)  # scale of the upward solution onto the downward one

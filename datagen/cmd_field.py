@@ -1,0 +1,54 @@
+"""`python -m datagen field --env ENV.yaml --out p.npy`: complex field (frequencies, source depths, ranges)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .cli import add_band, check_band
+from .errors import ConfigError
+
+
+def add_arguments(p):
+    p.add_argument("--env", required=True, help="environment YAML (see README)")
+    p.add_argument("--out", required=True, help="output .npy: complex64, shape (frequencies, source depths, ranges)")
+    p.add_argument("--freqs", default="100:200:1", metavar="LO:HI:STEP", help="frequencies in Hz (default 100:200:1)")
+    p.add_argument("--depths", default="2:60:2", metavar="LO:HI:STEP", help="source depths in m (default 2:60:2)")
+    p.add_argument("--ranges-km", default="1:20:0.1", metavar="LO:HI:STEP", help="ranges in km (default 1:20:0.1)")
+    add_band(p)
+
+
+def grid_spec(field: str, spec: str) -> np.ndarray:
+    """'lo:hi:step' (inclusive) -> values, exactly spaced."""
+    try:
+        lo, hi, step = (float(s) for s in spec.split(":"))
+    except ValueError:
+        raise ConfigError(field, spec, "LO:HI:STEP, three numbers") from None
+    if not step > 0 or hi < lo:
+        raise ConfigError(field, spec, "STEP > 0 and HI >= LO")
+    n = int(np.floor((hi - lo) / step + 1e-9)) + 1
+    return lo + step * np.arange(n)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from .environment import Environment
+    from .field import check_positions, pressure
+
+    env = Environment.from_yaml(args.env)
+    freqs = grid_spec("--freqs", args.freqs)
+    check_band("--freqs", freqs, args.band)
+    depths = grid_spec("--depths", args.depths)
+    ranges_m = 1000.0 * grid_spec("--ranges-km", args.ranges_km)
+    check_positions(env, depths, ranges_m)
+    out = Path(args.out)
+    if out.suffix != ".npy":
+        raise ConfigError("--out", str(out), "a path ending in .npy")
+    p = pressure(env, freqs, depths, ranges_m)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp.npy")
+    np.save(tmp, p)
+    tmp.replace(out)  # atomic: a reader never sees half a file
+    print(f"wrote {out}: complex64 {p.shape} = ({len(freqs)} frequencies {freqs[0]:g}-{freqs[-1]:g} Hz, "
+          f"{len(depths)} source depths {depths[0]:g}-{depths[-1]:g} m, {len(ranges_m)} ranges "
+          f"{ranges_m[0] / 1e3:g}-{ranges_m[-1] / 1e3:g} km)")
+    return 0

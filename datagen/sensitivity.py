@@ -1,0 +1,141 @@
+"""Eq. 12 parameter sensitivity around the Sec. III B baseline (the paper's Fig. 5).
+
+E_MSE = mean over the F frequencies of |q_b(f) - q_v(f)|^2, q the Eq. 2-4 features of the
+baseline (q_b) and of the waveguide with one parameter varied (q_v), the others held fixed.
+`python -m datagen sensitivity --out DIR` writes DIR/sensitivity.csv and DIR/sensitivity.png.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Sweep(NamedTuple):
+    name: str  # Environment field, or "source_range_m" / "source_depth_m"
+    label: str  # panel title
+    unit: str  # unit shown on the axis (km for range: the edge)
+    lo: float  # sweep bounds and step, in the internal unit (m, m/s, g/cm3, dB/wavelength)
+    hi: float
+    step: float
+    scale: float = 1.0  # internal unit -> axis unit
+
+
+#: The ten panels of Fig. 5, swept over the Table 2 span and a little beyond.
+SWEEPS = (
+    Sweep("source_range_m", "(a) source range", "km", 1000.0, 20000.0, 50.0, 1e-3),
+    Sweep("source_depth_m", "(b) source depth", "m", 2.0, 60.0, 1.0),
+    Sweep("water_depth_m", "(c) water depth", "m", 65.0, 75.0, 0.1),
+    Sweep("sediment_thickness_m", "(d) sediment thickness", "m", 2.0, 30.0, 0.25),
+    Sweep("sediment_speed_m_s", "(e) sediment sound speed", "m/s", 1550.0, 1700.0, 1.0),
+    Sweep("sediment_density_g_cm3", "(f) sediment density", "g/cm3", 1.4, 1.9, 0.01),
+    Sweep("sediment_attenuation_db_wl", "(g) sediment attenuation", "dB/wavelength", 0.0, 0.2, 0.005),
+    Sweep("basement_speed_m_s", "(h) basement sound speed", "m/s", 1650.0, 1950.0, 2.0),
+    Sweep("basement_density_g_cm3", "(i) basement density", "g/cm3", 1.5, 2.1, 0.01),
+    Sweep("basement_attenuation_db_wl", "(j) basement attenuation", "dB/wavelength", 0.0, 0.2, 0.005),
+)
+
+
+def sweep_values(s: Sweep) -> np.ndarray:
+    n = int(round((s.hi - s.lo) / s.step)) + 1
+    return s.lo + s.step * np.arange(n)
+
+
+def sensitivity(env, freqs_hz, source_range_m: float, source_depth_m: float, progress=None) -> dict:
+    """{sweep name: (values, mse)} for every sweep of SWEEPS around env."""
+    from .features import features
+    from .field import pressure, pressure_from_modes
+    from .modes import solve
+
+    def spectra(p):  # (F, Z, R) field -> (Z, R, F) features
+        return features(p.transpose(1, 2, 0), dtype=np.float64)
+
+    def at_source(e):
+        return spectra(pressure(e, freqs_hz, [source_depth_m], [source_range_m]))[0, 0]
+
+    base = at_source(env)
+    out = {}
+    for s in SWEEPS:
+        values = sweep_values(s)
+        if s.name == "source_range_m":
+            q = spectra(pressure_from_modes(solve(env, freqs_hz), [source_depth_m], values))[0]
+        elif s.name == "source_depth_m":
+            q = spectra(pressure_from_modes(solve(env, freqs_hz), values, [source_range_m]))[:, 0]
+        else:
+            q = np.stack([at_source(env.replace(**{s.name: v})) for v in values])
+        out[s.name] = (values, np.mean((q - base) ** 2, axis=-1))
+        if progress:
+            progress(s)
+    return out
+
+
+def baseline_value(env, s: Sweep, source_range_m, source_depth_m) -> float:
+    return {"source_range_m": source_range_m, "source_depth_m": source_depth_m}.get(s.name) or getattr(env, s.name)
+
+
+def write_csv(path, result, env, source_range_m, source_depth_m):
+    with open(path, "w") as f:
+        f.write("parameter,unit,value,baseline,mse\n")
+        for s in SWEEPS:
+            values, mse = result[s.name]
+            b = baseline_value(env, s, source_range_m, source_depth_m) * s.scale
+            for v, e in zip(values, mse):
+                f.write(f"{s.name},{s.unit},{v * s.scale:.6g},{b:.6g},{e:.6e}\n")
+
+
+def plot(path, result, env, source_range_m, source_depth_m):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 5, figsize=(18, 6.5), sharey=True)
+    for ax, s in zip(axes.flat, SWEEPS):
+        values, mse = result[s.name]
+        ax.plot(values * s.scale, mse, lw=1.2)
+        ax.axvline(baseline_value(env, s, source_range_m, source_depth_m) * s.scale, ls="--", c="k", lw=0.8)
+        ax.set_title(s.label, fontsize=10)
+        ax.set_xlabel(s.unit)
+        ax.grid(alpha=0.3)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("MSE (Eq. 12)")
+    fig.suptitle(f"Feature sensitivity around the baseline (source {source_range_m / 1e3:g} km, "
+                 f"{source_depth_m:g} m; 100-200 Hz)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def add_arguments(p):
+    p.add_argument("--env", help="baseline environment YAML (default: the paper's Sec. III B baseline)")
+    p.add_argument("--out", default="out/sensitivity", help="output folder (default out/sensitivity)")
+    p.add_argument("--source-range-km", type=float, default=12.0, help="baseline source range (km, default 12)")
+    p.add_argument("--source-depth", type=float, default=28.0, help="baseline source depth (m, default 28)")
+
+
+def run(args) -> int:
+    import time
+    from pathlib import Path
+
+    from .environment import BASELINE, Environment
+    from .field import check_positions
+    from .grids import FREQS_HZ
+
+    env = Environment.from_yaml(args.env) if args.env else BASELINE
+    r_m = 1000.0 * args.source_range_km
+    check_positions(env, [args.source_depth], [r_m])
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0, done = time.perf_counter(), [0]
+
+    def progress(s):
+        done[0] += 1
+        el = time.perf_counter() - t0
+        print(f"[{done[0]:2d}/{len(SWEEPS)}] {s.label}: {len(sweep_values(s))} values, "
+              f"{el:.1f} s elapsed, ETA {el / done[0] * (len(SWEEPS) - done[0]):.1f} s", flush=True)
+
+    result = sensitivity(env, FREQS_HZ, r_m, args.source_depth, progress)
+    write_csv(out / "sensitivity.csv", result, env, r_m, args.source_depth)
+    plot(out / "sensitivity.png", result, env, r_m, args.source_depth)
+    print(f"wrote {out / 'sensitivity.csv'} and {out / 'sensitivity.png'}")
+    return 0

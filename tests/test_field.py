@@ -1,0 +1,77 @@
+"""Field: the modal sum, its fast paths, reciprocity and the float64 phase."""
+import numpy as np
+import pytest
+
+from datagen import field, modes
+from datagen.environment import BASELINE
+from datagen.errors import ConfigError
+from datagen.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M
+
+THERMO = BASELINE.replace(ssp=((0, 1520.0), (15, 1520.0), (35, 1480.0), (70, 1478.0)))
+
+
+def direct_sum(m, zs, zr, r):
+    """KRAKEN FIELD, one point at a time in complex128."""
+    phi = m.shapes([zs, zr])  # (F, M, 2)
+    k = m.k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(m.valid, phi[..., 0] * phi[..., 1] * np.exp(-1j * k * r) / np.sqrt(k * r), 0)
+    return field.KRAKEN_FIELD_FACTOR * terms.sum(-1)
+
+
+@pytest.mark.parametrize("env", [BASELINE, THERMO])
+def test_field_is_the_modal_sum(env):
+    freqs = FREQS_HZ[::10]
+    p = field.pressure(env, freqs, SOURCE_DEPTHS_M, RANGES_M)
+    assert p.dtype == np.complex64 and p.shape == (len(freqs), 30, 191)
+    m = modes.solve(env, freqs)
+    rng = np.random.default_rng(0)
+    for iz, ir in zip(rng.integers(0, 30, 20), rng.integers(0, 191, 20)):
+        ref = direct_sum(m, SOURCE_DEPTHS_M[iz], env.receiver_depth_m, RANGES_M[ir])
+        np.testing.assert_allclose(p[:, iz, ir], ref, rtol=2e-5, atol=1e-6 * np.abs(ref).max())
+
+
+def test_uniform_and_irregular_range_grids_agree():
+    """The geometric-progression phasors (uniform grid) equal direct exponentials."""
+    k = modes.solve(BASELINE, FREQS_HZ).k
+    uniform = field.range_phasors(k, RANGES_M)
+    irregular = np.append(RANGES_M, 20050.0)  # not uniform: direct path
+    direct = field.range_phasors(k, irregular)[..., :-1]
+    # exp of a 1.7e4 rad argument is itself only good to ~eps * k r = 4e-12
+    np.testing.assert_allclose(uniform, direct, rtol=1e-10, atol=0)
+
+
+def test_phase_is_kept_in_float64():
+    """At 20 km, k r ~ 1.7e4 rad: a float32 phase would be off by ~1e-3 rad."""
+    m = modes.solve(BASELINE, [200.0])
+    ph = field.range_phasors(m.k, [20000.0])[0, : m.count[0], 0]
+    exact = np.exp(-1j * m.k[0, : m.count[0]] * 20000.0) / np.sqrt(m.k[0, : m.count[0]])
+    np.testing.assert_allclose(ph, exact, rtol=1e-11)
+
+
+def test_reciprocity_source_and_receiver_swap():
+    zs, zr = 23.0, BASELINE.receiver_depth_m
+    a = field.pressure(BASELINE, FREQS_HZ[::25], [zs], RANGES_M[::20])
+    swapped = BASELINE.replace(receiver_height_m=BASELINE.water_depth_m - zs)
+    b = field.pressure(swapped, FREQS_HZ[::25], [zr], RANGES_M[::20])
+    np.testing.assert_allclose(a, b, rtol=1e-5)
+
+
+def test_spreading_and_attenuation_make_far_ranges_quieter():
+    p = field.pressure(BASELINE, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
+    tl = field.transmission_loss_db(p)
+    near, far = np.median(tl[..., :20]), np.median(tl[..., -20:])
+    # cylindrical spreading alone gives 10 log10(19.5 / 2) ~ 10 dB between these bands
+    assert far - near > 10.0
+    assert np.all(np.isfinite(tl))
+
+
+@pytest.mark.parametrize("depths, ranges, field_name", [
+    ([2.0, 70.0], [1000.0], "source_depths[1]"),
+    ([-1.0], [1000.0], "source_depths[0]"),
+    ([10.0], [0.0], "ranges[0]"),
+])
+def test_bad_positions_are_refused_before_any_work(depths, ranges, field_name):
+    with pytest.raises(ConfigError) as e:
+        field.pressure(BASELINE, FREQS_HZ, depths, ranges)
+    assert e.value.field == field_name
