@@ -22,13 +22,15 @@ Degenerate inputs give 0, never NaN or inf: a constant vector has q - min(q) = 0
 Elsewhere every segment's maximum is exactly 1. NaN or inf in a sample is never hidden as a 0: NaN
 makes the whole sample NaN, inf gives NaN where it stands.
 
-Arithmetic is float32 (float64 for float64/complex128 input); the result is cast to `dtype`.
+Arithmetic is float32 (float64 for float64/complex128 input); the result is cast to `dtype`
+(float16 conversions go through `datagen.half`, an order of magnitude faster than numpy's).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .errors import ConfigError
+from .half import to_float16, to_float32
 
 N_F = 20  #: segment length of the paper (Sec. II A)
 _CHUNK_ROWS = 8192  # rows per pass: keeps each pass in cache (about 3 MB at 101 float32)
@@ -76,6 +78,8 @@ def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
         # Magnitude and cast per block, not for the whole array: a float16 -> float32 cast or
         # a complex abs of the whole input would be a second full pass through memory.
         block = rows[i:i + _CHUNK_ROWS]
+        if block.dtype == np.float16:
+            block = to_float32(block)
         block = (np.abs(block) if np.iscomplexobj(block) else block).astype(work, copy=False)
         peak = np.maximum.reduceat(block, starts, axis=1)
         if subtract_min:
@@ -84,7 +88,8 @@ def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
             peak -= low  # rounding is monotonic, so this is exactly max(block - low)
         # x / inf = 0 turns a zero (or negative) peak into zeros without a 0/0.
         peak[~(peak > 0)] = np.inf
-        out[i:i + _CHUNK_ROWS] = block / np.repeat(peak, lengths, axis=1)
+        result = block / np.repeat(peak, lengths, axis=1)
+        out[i:i + _CHUNK_ROWS] = to_float16(result) if dtype == np.float16 else result
     return out.reshape(x.shape)
 
 

@@ -10,7 +10,11 @@ final sum is complex64.
 """
 from __future__ import annotations
 
+import cmath
+import math
+
 import numpy as np
+from numba import njit
 
 from .environment import Environment
 from .errors import ConfigError, check_range
@@ -28,38 +32,72 @@ def check_positions(env: Environment, source_depths_m, ranges_m):
         check_range(f"ranges[{i}]", r, 0, None, lo_open=True, unit="m")
 
 
-def range_phasors(k, ranges_m) -> np.ndarray:
-    """exp(-i k r) / sqrt(k) for k (..., M) and ranges (R,) -> (..., M, R) complex128
-    (the 1/sqrt(r) spreading is left to the caller, who applies it in single precision).
+@njit(cache=True)
+def _phasor_kernel(k, r, factor, out):
+    """out[f, m, j] = factor exp(-i k r_j) / sqrt(k r_j), complex64, from a complex128 running
+    product: exp(-i k dr) is recomputed only where the range step changes."""
+    F, M = k.shape
+    for f in range(F):
+        for m in range(M):
+            km = k[f, m]
+            if km == 0:
+                out[f, m, :] = 0
+                continue
+            scale = factor / cmath.sqrt(km)
+            ph = cmath.exp(-1j * km * r[0])
+            dr, step = 0.0, 1.0 + 0j
+            for j in range(len(r)):
+                if j > 0:
+                    if r[j] - r[j - 1] != dr:
+                        dr = r[j] - r[j - 1]
+                        step = cmath.exp(-1j * km * dr)
+                    ph *= step
+                out[f, m, j] = scale * ph / math.sqrt(r[j])
 
-    On a uniform range grid the phasors are a geometric progression, built in float64 from
-    one exp per mode as an outer product of two short cumulative products (blocks of about
-    sqrt(R) steps), so rounding stays ~ sqrt(R) * 1e-16, far below the phase budget."""
-    r = np.asarray(ranges_m, float)
-    k = np.asarray(k)[..., None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        first = np.where(k != 0, np.exp(-1j * k * r[0]) / np.sqrt(k), 0)
-    steps = np.diff(r)
-    if len(r) > 2 and np.allclose(steps, steps[0], rtol=1e-12, atol=0):
-        block = int(np.ceil(np.sqrt(len(r))))
-        ratio = np.exp(-1j * k * steps[0])
-        inner = np.cumprod(np.concatenate([np.ones_like(ratio), np.repeat(ratio, block - 1, -1)], -1), -1)
-        outer = np.cumprod(np.concatenate([first, np.repeat(inner[..., -1:] * ratio, block - 1, -1)], -1), -1)
-        ph = (outer[..., :, None] * inner[..., None, :]).reshape(k.shape[:-1] + (block * block,))[..., : len(r)]
-    else:
-        ph = first * np.exp(-1j * k * (r - r[0]))
-    return ph
+
+def range_phasors(k, ranges_m) -> np.ndarray:
+    """KRAKEN's range factor i sqrt(2 pi) exp(i pi/4) exp(-i k r) / sqrt(k r) for k (F, M) and
+    ranges (R,) -> (F, M, R) complex64; the phase is carried in float64 (rounding grows as
+    R * 1e-16 along the grid) and only the result is rounded to single precision."""
+    k = np.ascontiguousarray(np.atleast_2d(k), dtype=np.complex128)
+    r = np.ascontiguousarray(ranges_m, dtype=np.float64)
+    out = np.empty(k.shape + r.shape, np.complex64)
+    _phasor_kernel(k, r, KRAKEN_FIELD_FACTOR, out)
+    return out
+
+
+@njit(cache=True)
+def _modulus_kernel(p, out):
+    """(F, Z, 2R) interleaved re/im -> |p| as (Z, R, F), in one pass."""
+    F, Z, R2 = p.shape
+    for f in range(F):
+        for z in range(Z):
+            for j in range(R2 // 2):
+                re, im = p[f, z, 2 * j], p[f, z, 2 * j + 1]
+                out[z, j, f] = math.sqrt(re * re + im * im)
+
+
+def _modal_sum(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
+    """(F, Z, 2R) float32: real and imaginary parts of the field, interleaved along ranges."""
+    phi = modes.shapes(np.append(np.asarray(source_depths_m, float), modes.env.receiver_depth_m))
+    amp = phi[:, :, :-1] * phi[:, :, -1:]  # (F, M, Z): phi(z_s) phi(z_r), real
+    ph = range_phasors(modes.k, ranges_m)  # (F, M, R)
+    # real amplitudes times complex phasors: one real matmul over interleaved (re, im) pairs
+    return np.matmul(amp.transpose(0, 2, 1).astype(np.float32), ph.view(np.float32))
 
 
 def pressure_from_modes(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
     """Field (F, Z, R) complex64 from already solved modes."""
-    phi = modes.shapes(np.append(np.asarray(source_depths_m, float), modes.env.receiver_depth_m))
-    amp = phi[:, :, :-1] * phi[:, :, -1:]  # (F, M, Z): phi(z_s) phi(z_r), real
-    ph = range_phasors(modes.k, ranges_m).astype(np.complex64)  # (F, M, R)
-    ph *= (KRAKEN_FIELD_FACTOR / np.sqrt(np.asarray(ranges_m, float))).astype(np.complex64)
-    # real amplitudes times complex phasors: one real matmul over interleaved (re, im) pairs
-    p = np.matmul(amp.transpose(0, 2, 1).astype(np.float32), ph.view(np.float32))
-    return p.view(np.complex64)
+    return _modal_sum(modes, source_depths_m, ranges_m).view(np.complex64)
+
+
+def magnitudes_from_modes(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
+    """|p| as samples (Z, R, F) float32: one spectrum per (source depth, range), frequency last,
+    the layout the features (Eqs. 2-4) and the shards use."""
+    p = _modal_sum(modes, source_depths_m, ranges_m)
+    out = np.empty((p.shape[1], p.shape[2] // 2, p.shape[0]), np.float32)
+    _modulus_kernel(p, out)
+    return out
 
 
 def pressure(env: Environment, freqs_hz, source_depths_m, ranges_m) -> np.ndarray:

@@ -22,9 +22,12 @@ kept: their normalization diverges there and their amplitude in the water vanish
 """
 from __future__ import annotations
 
+import cmath
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, vectorize
 
 from .environment import Environment
 
@@ -37,6 +40,7 @@ MAGNUS_PER_WAVELENGTH = 12
 #: largest evanescent growth exponent per sublayer (keeps cosh far from overflow)
 MAX_GROWTH_PER_SUBLAYER = 40.0
 _GAUSS = np.array([0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6])
+_SQRT3_12 = math.sqrt(3.0) / 12.0
 
 
 def complex_slowness2(speed_m_s, attenuation_db_wl):
@@ -116,95 +120,124 @@ def basement_decay(lam, omega2, slowness2_b):
     return np.sqrt(lam - omega2 * slowness2_b + 0j).real
 
 
-def _cosh_sinhc(sigma):
-    """(cosh r, sinh(r)/r) with r = sqrt(sigma), continued to (cos, sin(r)/r) for sigma < 0.
-
-    Masked ufuncs evaluate only the branch each element needs."""
-    r = np.sqrt(np.abs(sigma))
-    osc = sigma < 0
-    C = np.cosh(r, where=~osc, out=np.cos(r, where=osc, out=np.empty_like(r)))
-    S = np.sinh(r, where=~osc, out=np.sin(r, where=osc, out=np.empty_like(r)))
-    tiny = r < 1e-150
-    np.divide(S, r, where=~tiny, out=S)
-    S[tiny] = 1.0
-    return C, S, r, osc
-
-
-def _step(u0, v0, h, rho, q1, q2, full=True):
+@njit(cache=True)
+def _step(u0, v0, h, rho, q1, q2):
     """Propagate y = (u, u'/rho) down one sublayer of thickness h (m).
 
-    q1, q2: omega^2/c^2 - k^2 (1/m^2) at the two Gauss points. Returns (u1, v1) and, when full,
-    the zeros of u in (0, h] and the integral of u^2 dz over the sublayer. The propagator is
-    exp(Omega) = C I + S Omega with Omega the 4th-order Magnus exponent; its diagonal term a
-    vanishes for constant c, where the step is exact.
+    q1, q2: omega^2/c^2 - k^2 (1/m^2) at the two Gauss points. Returns (u1, v1, zeros of u in
+    (0, h], integral of u^2 dz over the sublayer). The propagator is exp(Omega) = C I + S Omega
+    with Omega the 4th-order Magnus exponent; its diagonal term a vanishes for constant c,
+    where the step is exact.
     """
-    a = (np.sqrt(3) / 12) * h * h * (q2 - q1)
+    a = _SQRT3_12 * h * h * (q2 - q1)
     qbar = 0.5 * (q1 + q2)
     sigma = a * a - h * h * qbar  # eigenvalue^2 of Omega: > 0 evanescent, < 0 oscillatory
-    C, S, root, osc = _cosh_sinhc(sigma)
+    r = math.sqrt(abs(sigma))
+    osc = sigma < 0.0
+    if osc:
+        C = math.cos(r)
+        S = math.sin(r) / r if r > 1e-150 else 1.0
+    else:
+        C = math.cosh(r)
+        S = math.sinh(r) / r if r > 1e-150 else 1.0
     beta = a * u0 + h * rho * v0  # (Omega y0)_u
     u1 = C * u0 + S * beta
     v1 = C * v0 + S * (-(h * qbar / rho) * u0 - a * v0)
-    if not full:
-        return u1, v1
-    # zeros: oscillatory u = R sin(root t + phi0); evanescent u has at most one, at a sign change
-    phi0 = np.mod(np.arctan2(u0 * root, beta), np.pi)
-    zeros = np.where(osc, np.floor((phi0 + root) / np.pi), (u0 * u1 < 0)).astype(np.int64)
-    # integral of u(t)^2 over t in [0, 1]: u0^2 int C^2 + beta^2 int S^2 + 2 u0 beta int C S,
-    # with sinh(2r)/(2r) = C S and a series where (C S - 1) / (2 sigma) cancels
+    # zeros: oscillatory u = R sin(r t + phi0); evanescent u has at most one, at a sign change
+    if osc:
+        zeros = math.floor((_angle(u0 * r, beta) + r) / math.pi)
+    else:
+        zeros = 1.0 if u0 * u1 < 0.0 else 0.0
+    # integral of u(t)^2, t in [0, 1]: u0^2 int C^2 + beta^2 int S^2 + 2 u0 beta int C S, with
+    # sinh(2r)/(2r) = C S and a series where (C S - 1) / (2 sigma) cancels
     cs = C * S
-    small = np.abs(sigma) < 1e-3
-    g1 = np.where(small, 1 / 3 + sigma * (2 / 15 + sigma * (4 / 315)),
-                  (cs - 1) / (2 * np.where(small, 1.0, sigma)))
-    integral = h * (u0 * u0 * 0.5 * (1 + cs) + beta * beta * g1 + u0 * beta * S * S)
+    if abs(sigma) < 1e-3:
+        g1 = 1.0 / 3.0 + sigma * (2.0 / 15.0 + sigma * (4.0 / 315.0))
+    else:
+        g1 = (cs - 1.0) / (2.0 * sigma)
+    integral = h * (u0 * u0 * 0.5 * (1.0 + cs) + beta * beta * g1 + u0 * beta * S * S)
     return u1, v1, zeros, integral
+
+
+@njit(cache=True)
+def _angle(u, v):
+    """Pruefer angle of (u, v) modulo pi, in [0, pi)."""
+    t = math.atan2(u, v)
+    if t < 0.0:
+        t += math.pi
+    return 0.0 if t >= math.pi else t
+
+
+@vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def _partial_u(u0, v0, h, rho, q1, q2):
+    """u after a (partial) step: mode shapes between sublayer boundaries."""
+    return _step(u0, v0, h, rho, q1, q2)[0]
+
+
+@njit(cache=True)
+def _shoot_kernel(omega2, lam, slow_g, thick, rho, match, rho_b, sb_re, sb_im, keep,
+                  theta, slope, starts, integrals, ends):
+    """Shoot every (omega2, lam) pair down from the surface and up from the basement to the
+    matching boundary. Each sweep grows into its direction of integration (the matching
+    boundary sits at the slowest speed, so evanescent regions lie beyond it), which keeps Theta
+    smooth. Going up, (u, -u'/rho) obeys the same equations in the flipped depth, so `_step`
+    serves both ways. The slope follows from the Pruefer identity
+    d(theta)/d(k^2) = -integral(u^2/rho) / |y|^2. Writes theta, slope and, if keep, each
+    sublayer's starting state (u, w, log scale) and integral, and the two end states."""
+    J = len(thick)
+    for p in range(len(lam)):
+        w2, L = omega2[p], lam[p]
+        root = cmath.sqrt(complex(L - w2 * sb_re, -w2 * sb_im))
+        gamma, dgamma = root.real, (0.5 / root).real
+        total, angles, rate = 0.0, 0.0, 0.0
+        for down in (True, False):
+            if down:
+                u, w, acc, lo, hi, step, g1, g2 = 0.0, 1.0, 0.0, 0, match, 1, 0, 1
+            else:
+                u, w, acc, lo, hi, step, g1, g2 = 1.0, gamma / rho_b, dgamma / rho_b, J - 1, match - 1, -1, 1, 0
+            logscale = 0.0
+            for j in range(lo, hi, step):
+                u1, w1, nz, integral = _step(u, w, thick[j], rho[j], w2 * slow_g[j, g1] - L, w2 * slow_g[j, g2] - L)
+                if keep:
+                    starts[p, j, 0], starts[p, j, 1], starts[p, j, 2] = u, w, logscale
+                    integrals[p, j] = integral
+                total += nz
+                n2 = u1 * u1 + w1 * w1
+                n = math.sqrt(n2)
+                acc = (acc + integral / rho[j]) / n2  # int u^2/rho, at the running scale
+                u, w, logscale = u1 / n, w1 / n, logscale + math.log(n)
+            angles += _angle(u, w)
+            rate += acc / (u * u + w * w)
+            if keep:
+                k0 = 0 if down else 3
+                ends[p, k0], ends[p, k0 + 1], ends[p, k0 + 2] = u, w, logscale
+        theta[p] = (total - 1.0) * math.pi + angles
+        slope[p] = -rate
 
 
 @dataclass
 class _Shooting:
     theta: np.ndarray  # Theta(k^2): root m * pi for mode m
     slope: np.ndarray  # dTheta/d(k^2) (m^2), negative
-    starts: list  # per sublayer: (u, w, log scale) where its integration starts, when kept
-    integrals: list  # per sublayer: integral of u^2 dz at that start's scale, when kept
-    match: tuple  # (u, v, log scale) of the downward and (u, -v, log scale) of the upward solution
+    starts: np.ndarray  # (..., J, 3): (u, w, log scale) where each sublayer's integration starts
+    integrals: np.ndarray  # (..., J): integral of u^2 dz at that start's scale
+    ends: np.ndarray  # (..., 6): (u, v, log scale) down and (u, -v, log scale) up, at the match
 
 
 def _shoot(sub: Sublayers, omega2, lam, rho_b, slow2_b, keep=False) -> _Shooting:
-    """Shoot down from the surface and up from the basement to the matching boundary.
-
-    Each sweep grows into its direction of integration (the matching boundary sits at the
-    slowest speed, so evanescent regions lie beyond it), which keeps Theta smooth. Going up,
-    (u, -u'/rho) obeys the same equations in the flipped depth, so `_step` serves both ways.
-    The slope follows from the Pruefer identity d(theta)/d(k^2) = -integral(u^2/rho) / |y|^2.
-    omega2 broadcasts against lam.
-    """
-    shape = np.broadcast(omega2, lam).shape
-    J = len(sub.top_m)
-    starts, integrals = [None] * J, [None] * J
-
-    def sweep(order, u, w, acc, first, second):
-        zeros = np.zeros(shape, np.int64)
-        logscale = np.zeros(shape)
-        for j in order:
-            q1 = omega2 * sub.slowness2_gauss[j, first] - lam
-            q2 = omega2 * sub.slowness2_gauss[j, second] - lam
-            u1, w1, nz, integral = _step(u, w, sub.thickness_m[j], sub.density_g_cm3[j], q1, q2)
-            if keep:
-                starts[j], integrals[j] = (u, w, logscale), integral
-            zeros = zeros + nz
-            norm2 = u1 * u1 + w1 * w1
-            norm = np.sqrt(norm2)
-            acc = (acc + integral / sub.density_g_cm3[j]) / norm2  # int u^2/rho, at the running scale
-            u, w, logscale = u1 / norm, w1 / norm, logscale + np.log(norm)
-        return u, w, logscale, zeros, acc / (u * u + w * w)
-
-    gamma = basement_decay(lam, omega2, slow2_b)
-    dgamma = np.real(0.5 / np.sqrt(lam - omega2 * slow2_b + 0j))
-    ud, vd, ld, zd, sd = sweep(range(sub.match), np.zeros(shape), np.ones(shape), 0.0, 0, 1)
-    uu, wu, lu, zu, su = sweep(range(J - 1, sub.match - 1, -1), np.ones(shape), gamma / rho_b + np.zeros(shape),
-                               dgamma / rho_b, 1, 0)
-    theta = (zd + zu - 1) * np.pi + np.mod(np.arctan2(ud, vd), np.pi) + np.mod(np.arctan2(uu, wu), np.pi)
-    return _Shooting(theta, -(sd + su), starts, integrals, ((ud, vd, ld), (uu, wu, lu)))
+    """Theta and its slope at every k^2 = lam (omega2 broadcasts against lam)."""
+    omega2, lam = np.broadcast_arrays(np.asarray(omega2, float), np.asarray(lam, float))
+    shape, P, J = lam.shape, lam.size, len(sub.top_m)
+    theta, slope = np.empty(P), np.empty(P)
+    starts = np.empty((P, J, 3) if keep else (1, 1, 3))
+    integrals = np.empty((P, J) if keep else (1, 1))
+    ends = np.empty((P, 6) if keep else (1, 6))
+    _shoot_kernel(omega2.ravel(), lam.ravel(), sub.slowness2_gauss, sub.thickness_m, sub.density_g_cm3,
+                  sub.match, rho_b, slow2_b.real, slow2_b.imag, keep, theta, slope, starts, integrals, ends)
+    if not keep:
+        return _Shooting(theta.reshape(shape), slope.reshape(shape), starts, integrals, ends)
+    return _Shooting(theta.reshape(shape), slope.reshape(shape), starts.reshape(shape + (J, 3)),
+                     integrals.reshape(shape + (J,)), ends.reshape(shape + (6,)))
 
 
 @dataclass(frozen=True)
@@ -245,7 +278,7 @@ class Modes:
         zg = origin[:, None] + np.where(down, 1.0, -1.0)[:, None] * dz[:, None] * _GAUSS
         s2 = sub.slowness2(zg.ravel()).reshape(zg.shape)
         u0, w0, amp = (a[..., j] for a in self._starts)
-        u = _step(u0, w0, dz, sub.density_g_cm3[j], omega2 * s2[:, 0] - lam, omega2 * s2[:, 1] - lam, full=False)[0]
+        u = _partial_u(u0, w0, dz, sub.density_g_cm3[j], omega2 * s2[:, 0] - lam, omega2 * s2[:, 1] - lam)
         phi = u * amp
         slow2_b = complex_slowness2(self.env.basement_speed_m_s, self.env.basement_attenuation_db_wl)
         gamma = basement_decay(self._lam, omega2[:, :, 0], slow2_b)[:, :, None]
@@ -317,21 +350,21 @@ def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
     valid = np.arange(M)[None, :] < count[:, None]
     lam = np.where(valid, lam, lam_top[:, None])  # padding: any value above the cutoff
     sh = _shoot(sub, w2, lam, rho_b, slow2_b, keep=True)
-    (ud, vd, ld), (uu, wu, lu) = sh.match
+    ud, vd, ld, uu, wu, lu = np.moveaxis(sh.ends, -1, 0)
     c = (ud * uu - vd * wu) / (uu**2 + wu**2)  # scale of the upward solution onto the downward one
     up_log = ld - lu + np.log(np.abs(c))
-    sign = np.stack([np.ones_like(c) if j < sub.match else np.sign(c) for j in range(len(sub.top_m))], -1)
-    logs = np.stack([st[2] + (0 if j < sub.match else up_log) for j, st in enumerate(sh.starts)], -1)
+    below = np.arange(len(sub.top_m)) >= sub.match  # sublayers of the upward sweep
+    sign = np.where(below, np.sign(c)[..., None], 1.0)
+    logs = sh.starts[..., 2] + np.where(below, up_log[..., None], 0.0)
     ref = np.maximum(logs.max(-1), up_log)
     gamma = basement_decay(lam, w2, slow2_b)
-    integ = np.stack(sh.integrals, -1) * np.exp(2 * (logs - ref[..., None]))  # int u^2 dz, common scale
+    integ = sh.integrals * np.exp(2 * (logs - ref[..., None]))  # int u^2 dz, common scale
     tail = np.exp(2 * (up_log - ref)) / (2 * gamma * rho_b)  # int u^2/rho dz in the basement, u(D) = 1
     rho = sub.density_g_cm3
     norm2 = (integ / rho).sum(-1) + tail
     dlam = w2 * ((integ / rho * sub.slowness2_mid.imag).sum(-1) + tail * slow2_b.imag) / norm2
     k = np.where(valid, np.sqrt(lam + 1j * dlam), 0)
     lognorm = ref + 0.5 * np.log(norm2)
-    u0 = np.stack([st[0] for st in sh.starts], -1)
-    w0 = np.stack([st[1] for st in sh.starts], -1)
+    u0, w0 = sh.starts[..., 0], sh.starts[..., 1]
     amp = sign * np.exp(logs - lognorm[..., None])
     return Modes(env, freqs_hz, k, count, sub, lam, (u0, w0, amp), up_log - lognorm, np.sign(c))

@@ -31,22 +31,22 @@ def test_field_is_the_modal_sum(env):
         np.testing.assert_allclose(p[:, iz, ir], ref, rtol=2e-5, atol=1e-6 * np.abs(ref).max())
 
 
-def test_uniform_and_irregular_range_grids_agree():
-    """The geometric-progression phasors (uniform grid) equal direct exponentials."""
+def exact_phasors(k, r):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(k[..., None] != 0, field.KRAKEN_FIELD_FACTOR * np.exp(-1j * k[..., None] * r)
+                        / np.sqrt(k[..., None] * r), 0)
+
+
+@pytest.mark.parametrize("ranges", [RANGES_M, np.concatenate([RANGES_M[:50], RANGES_M[50::3] + 7.0])],
+                         ids=["uniform", "irregular"])
+def test_phasors_carry_the_phase_in_float64(ranges):
+    """At 20 km, k r ~ 1.7e4 rad: a float32 phase would be off by ~1e-3 rad; the running
+    product in float64 leaves only the complex64 rounding of the result."""
     k = modes.solve(BASELINE, FREQS_HZ).k
-    uniform = field.range_phasors(k, RANGES_M)
-    irregular = np.append(RANGES_M, 20050.0)  # not uniform: direct path
-    direct = field.range_phasors(k, irregular)[..., :-1]
-    # exp of a 1.7e4 rad argument is itself only good to ~eps * k r = 4e-12
-    np.testing.assert_allclose(uniform, direct, rtol=1e-10, atol=0)
-
-
-def test_phase_is_kept_in_float64():
-    """At 20 km, k r ~ 1.7e4 rad: a float32 phase would be off by ~1e-3 rad."""
-    m = modes.solve(BASELINE, [200.0])
-    ph = field.range_phasors(m.k, [20000.0])[0, : m.count[0], 0]
-    exact = np.exp(-1j * m.k[0, : m.count[0]] * 20000.0) / np.sqrt(m.k[0, : m.count[0]])
-    np.testing.assert_allclose(ph, exact, rtol=1e-11)
+    ph = field.range_phasors(k, ranges)
+    assert ph.dtype == np.complex64
+    ref = exact_phasors(k, ranges)
+    assert np.max(np.abs(ph - ref)) <= 1e-6 * np.max(np.abs(ref))
 
 
 def test_reciprocity_source_and_receiver_swap():
@@ -75,3 +75,11 @@ def test_bad_positions_are_refused_before_any_work(depths, ranges, field_name):
     with pytest.raises(ConfigError) as e:
         field.pressure(BASELINE, FREQS_HZ, depths, ranges)
     assert e.value.field == field_name
+
+
+def test_magnitudes_are_the_field_modulus_sample_major():
+    m = modes.solve(THERMO, FREQS_HZ)
+    q = field.magnitudes_from_modes(m, SOURCE_DEPTHS_M, RANGES_M)
+    p = field.pressure_from_modes(m, SOURCE_DEPTHS_M, RANGES_M)
+    assert q.shape == (30, 191, 101) and q.dtype == np.float32 and q.flags.c_contiguous
+    np.testing.assert_allclose(q, np.abs(p).transpose(1, 2, 0), rtol=1e-6)
