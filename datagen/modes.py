@@ -357,12 +357,15 @@ def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
     sign = np.where(below, np.sign(c)[..., None], 1.0)
     logs = sh.starts[..., 2] + np.where(below, up_log[..., None], 0.0)
     ref = np.maximum(logs.max(-1), up_log)
-    gamma = basement_decay(lam, w2, slow2_b)
     integ = sh.integrals * np.exp(2 * (logs - ref[..., None]))  # int u^2 dz, common scale
-    tail = np.exp(2 * (up_log - ref)) / (2 * gamma * rho_b)  # int u^2/rho dz in the basement, u(D) = 1
+    u2_b = np.exp(2 * (up_log - ref)) / rho_b  # u^2/rho at the basement top, common scale
+    # KRAKEN's basement terms, with gt = sqrt(k^2 - omega^2/c~_b^2) complex: the norm takes the
+    # slope of the halfspace condition, d Re(gt)/d(k^2) = Re(1/(2 gt)) (the exponential tail's
+    # integral when lossless), and the perturbation takes the condition's imaginary part
+    gt = np.sqrt(lam - w2 * slow2_b + 0j)
     rho = sub.density_g_cm3
-    norm2 = (integ / rho).sum(-1) + tail
-    dlam = w2 * ((integ / rho * sub.slowness2_mid.imag).sum(-1) + tail * slow2_b.imag) / norm2
+    norm2 = (integ / rho).sum(-1) + u2_b * np.real(0.5 / gt)
+    dlam = (w2 * (integ / rho * sub.slowness2_mid.imag).sum(-1) - u2_b * gt.imag) / norm2
     k = np.where(valid, np.sqrt(lam + 1j * dlam), 0)
     lognorm = ref + 0.5 * np.log(norm2)
     u0, w0 = sh.starts[..., 0], sh.starts[..., 1]
