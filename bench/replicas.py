@@ -1,0 +1,130 @@
+"""Replica job of one environment, this project's engine against pykrak, on one core.
+
+The job: modes at 101 frequencies, the field at 30 source depths x 191 ranges, float16 features
+(Eqs. 2-4). pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of
+20 points per wavelength, as the paper's KRAKEN did. Both run in this process, pinned to one core
+with single-threaded BLAS, after a warm-up (numba compile), alternating environment by environment
+over a seeded sample of the Table 2 grid.
+
+    python bench/replicas.py            # 24 environments, writes bench/results/replicas.json
+    python bench/replicas.py --quick    # 3 environments, prints only
+"""
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ[_var] = "1"  # before numpy and numba load: one core means one thread
+
+import argparse  # noqa: E402
+import datetime  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]  # datagen, and the oracle wrapper in tests/
+
+import pykrak_oracle as po  # noqa: E402
+from datagen.features import features  # noqa: E402
+from datagen.field import pressure  # noqa: E402
+from datagen.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config  # noqa: E402
+
+RESULT = ROOT / "bench" / "results" / "replicas.json"
+SEED = 2019
+
+
+def cpu_model() -> str:
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown"
+
+
+def git(*args) -> str | None:
+    r = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True)
+    return r.stdout.strip() if r.returncode == 0 else None
+
+
+def engine_field(env, freqs_hz, depths_m, ranges_m):
+    return pressure(env, freqs_hz, depths_m, ranges_m)  # modes and field, (F, Z, R)
+
+
+def pykrak_field(env, freqs_hz, depths_m, ranges_m):
+    penv, layers = po.environment_env(env), env.layers()
+    return np.stack([po.field_of(po.modes_of(penv, layers, f, po.KRAKEN_DEFAULT_PPW), f, depths_m,
+                                 env.receiver_depth_m, ranges_m) for f in freqs_hz])
+
+
+def timed_job(field, env):
+    """(seconds for modes + field, seconds for the float16 features) of one environment."""
+    t0 = time.perf_counter()
+    p = field(env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
+    t1 = time.perf_counter()
+    q = features(np.moveaxis(p, 0, -1), dtype=np.float16)  # frequency last: (Z, R, F)
+    t2 = time.perf_counter()
+    assert q.shape == (SOURCE_DEPTHS_M.size, RANGES_M.size, FREQS_HZ.size) and np.isfinite(q).all()
+    return t1 - t0, t2 - t1
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--envs", type=int, default=24, help="grid environments timed (default 24)")
+    ap.add_argument("--quick", action="store_true", help="3 environments, nothing written")
+    ap.add_argument("--core", type=int, default=None, help="CPU to pin to (default: the last allowed)")
+    args = ap.parse_args(argv)
+    n_envs = 3 if args.quick else args.envs
+    if n_envs < 1:
+        ap.error(f"--envs: got {n_envs}; allowed: >= 1")
+
+    core = max(os.sched_getaffinity(0)) if args.core is None else args.core
+    os.sched_setaffinity(0, {core})
+
+    grid = load_config("paper").grid
+    rng = np.random.default_rng(SEED)
+    envs = [grid.environment(int(i)) for i in rng.choice(len(grid), n_envs + 1, replace=False)]
+    fields = {"engine": engine_field, "pykrak": pykrak_field}
+    po.warm_up(envs[0])  # pykrak's numba compile, including paths a first environment may not take
+    for field in fields.values():  # warm-up: caches, first-touch allocations
+        timed_job(field, envs[0])
+
+    # per environment and job: (modes + field, features) seconds; jobs alternate so drift hits both
+    sec = {name: [] for name in fields}
+    for env in envs[1:]:
+        for name, field in fields.items():
+            sec[name].append(timed_job(field, env))
+    ms = {name: 1e3 * np.array(s) for name, s in sec.items()}  # (envs, 2)
+    total = {name: m.sum(1) for name, m in ms.items()}
+    result = {
+        "benchmark": "replicas of one environment: modes + field + float16 features, 101 f x 30 depths x 191 ranges",
+        "engine_ms_per_env_core": round(float(np.median(total["engine"])), 2),
+        "pykrak_ms_per_env_core": round(float(np.median(total["pykrak"])), 2),
+        "speedup": round(float(np.median(total["pykrak"]) / np.median(total["engine"])), 2),
+        "statistic": "median over environments (mean and the split below; other processes on the machine inflate the mean)",
+        "engine_ms_mean": round(float(total["engine"].mean()), 2),
+        "pykrak_ms_mean": round(float(total["pykrak"].mean()), 2),
+        "engine_field_ms": round(float(np.median(ms["engine"][:, 0])), 2),
+        "pykrak_field_ms": round(float(np.median(ms["pykrak"][:, 0])), 2),
+        "features_ms": round(float(np.median(np.r_[ms["engine"][:, 1], ms["pykrak"][:, 1]])), 2),
+        "envs": n_envs,
+        "freqs": FREQS_HZ.size, "source_depths": SOURCE_DEPTHS_M.size, "ranges": RANGES_M.size,
+        "pykrak_points_per_wavelength": po.KRAKEN_DEFAULT_PPW,
+        "cpu": cpu_model(), "core": core, "load_average_1min": round(os.getloadavg()[0], 2),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "commit": git("rev-parse", "HEAD"),
+        "uncommitted_changes": bool(git("status", "--porcelain")),
+        "python": platform.python_version(), "numpy": np.__version__,
+    }
+    line = json.dumps(result)
+    print(line)
+    if not args.quick:
+        RESULT.parent.mkdir(parents=True, exist_ok=True)
+        RESULT.write_text(line + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
