@@ -30,7 +30,8 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]  # datagen, and the oracle wrapp
 
 import pykrak_oracle as po  # noqa: E402
 from datagen.features import features  # noqa: E402
-from datagen.field import pressure  # noqa: E402
+from datagen.field import magnitudes_from_modes  # noqa: E402
+from datagen.modes import solve  # noqa: E402
 from datagen.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config  # noqa: E402
 
 RESULT = ROOT / "bench" / "results" / "replicas.json"
@@ -49,22 +50,25 @@ def git(*args) -> str | None:
     return r.stdout.strip() if r.returncode == 0 else None
 
 
-def engine_field(env, freqs_hz, depths_m, ranges_m):
-    return pressure(env, freqs_hz, depths_m, ranges_m)  # modes and field, (F, Z, R)
+def engine_spectra(env, freqs_hz, depths_m, ranges_m):
+    """Modes and |p| as samples (Z, R, F), the engine's replica path (no complex field kept)."""
+    return magnitudes_from_modes(solve(env, freqs_hz), depths_m, ranges_m)
 
 
-def pykrak_field(env, freqs_hz, depths_m, ranges_m):
+def pykrak_spectra(env, freqs_hz, depths_m, ranges_m):
+    """pykrak's modes and field per frequency, then |p| as samples (Z, R, F)."""
     penv, layers = po.environment_env(env), env.layers()
-    return np.stack([po.field_of(po.modes_of(penv, layers, f, po.KRAKEN_DEFAULT_PPW), f, depths_m,
-                                 env.receiver_depth_m, ranges_m) for f in freqs_hz])
+    p = np.stack([po.field_of(po.modes_of(penv, layers, f, po.KRAKEN_DEFAULT_PPW), f, depths_m,
+                              env.receiver_depth_m, ranges_m) for f in freqs_hz])
+    return np.ascontiguousarray(np.abs(np.moveaxis(p, 0, -1)), dtype=np.float32)
 
 
-def timed_job(field, env):
+def timed_job(spectra, env):
     """(seconds for modes + field, seconds for the float16 features) of one environment."""
     t0 = time.perf_counter()
-    p = field(env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
+    a = spectra(env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
     t1 = time.perf_counter()
-    q = features(np.moveaxis(p, 0, -1), dtype=np.float16)  # frequency last: (Z, R, F)
+    q = features(a, dtype=np.float16)
     t2 = time.perf_counter()
     assert q.shape == (SOURCE_DEPTHS_M.size, RANGES_M.size, FREQS_HZ.size) and np.isfinite(q).all()
     return t1 - t0, t2 - t1
@@ -86,7 +90,7 @@ def main(argv=None) -> int:
     grid = load_config("paper").grid
     rng = np.random.default_rng(SEED)
     envs = [grid.environment(int(i)) for i in rng.choice(len(grid), n_envs + 1, replace=False)]
-    fields = {"engine": engine_field, "pykrak": pykrak_field}
+    fields = {"engine": engine_spectra, "pykrak": pykrak_spectra}
     po.warm_up(envs[0])  # pykrak's numba compile, including paths a first environment may not take
     for field in fields.values():  # warm-up: caches, first-touch allocations
         timed_job(field, envs[0])

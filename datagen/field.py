@@ -33,8 +33,8 @@ def check_positions(env: Environment, source_depths_m, ranges_m):
 
 
 @njit(cache=True)
-def _phasor_kernel(k, r, factor, out):
-    """out[f, m, j] = factor exp(-i k r_j) / sqrt(k r_j), complex64, from a complex128 running
+def _phasor_kernel(k, r, weight, out):
+    """out[f, m, j] = weight[j] exp(-i k r_j) / sqrt(k), complex64, from a complex128 running
     product: exp(-i k dr) is recomputed only where the range step changes."""
     F, M = k.shape
     for f in range(F):
@@ -43,8 +43,7 @@ def _phasor_kernel(k, r, factor, out):
             if km == 0:
                 out[f, m, :] = 0
                 continue
-            scale = factor / cmath.sqrt(km)
-            ph = cmath.exp(-1j * km * r[0])
+            ph = cmath.exp(-1j * km * r[0]) / cmath.sqrt(km)
             dr, step = 0.0, 1.0 + 0j
             for j in range(len(r)):
                 if j > 0:
@@ -52,7 +51,7 @@ def _phasor_kernel(k, r, factor, out):
                         dr = r[j] - r[j - 1]
                         step = cmath.exp(-1j * km * dr)
                     ph *= step
-                out[f, m, j] = scale * ph / math.sqrt(r[j])
+                out[f, m, j] = weight[j] * ph
 
 
 def range_phasors(k, ranges_m) -> np.ndarray:
@@ -62,7 +61,7 @@ def range_phasors(k, ranges_m) -> np.ndarray:
     k = np.ascontiguousarray(np.atleast_2d(k), dtype=np.complex128)
     r = np.ascontiguousarray(ranges_m, dtype=np.float64)
     out = np.empty(k.shape + r.shape, np.complex64)
-    _phasor_kernel(k, r, KRAKEN_FIELD_FACTOR, out)
+    _phasor_kernel(k, r, KRAKEN_FIELD_FACTOR / np.sqrt(r), out)
     return out
 
 
