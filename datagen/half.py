@@ -6,6 +6,8 @@ machine, slower than computing a replica's features; torch converts the same arr
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 
@@ -15,13 +17,18 @@ def _torch():
     return torch
 
 
+def _shared(x):
+    """x as a tensor without a copy; a read-only array (a memory-mapped shard) is only read."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="The given NumPy array is not writable")
+        return _torch().from_numpy(x)
+
+
 def to_float16(x) -> np.ndarray:
     """float32 array -> float16 array (same shape), IEEE round to nearest even."""
-    x = np.ascontiguousarray(x, dtype=np.float32)
-    return _torch().from_numpy(x).to(_torch().float16).numpy()
+    return _shared(np.ascontiguousarray(x, dtype=np.float32)).to(_torch().float16).numpy()
 
 
 def to_float32(h) -> np.ndarray:
     """float16 array -> float32 array (same shape), exact."""
-    h = np.ascontiguousarray(h, dtype=np.float16)
-    return _torch().from_numpy(h).to(_torch().float32).numpy()
+    return _shared(np.ascontiguousarray(h, dtype=np.float16)).to(_torch().float32).numpy()

@@ -120,7 +120,9 @@ def test_tiny_shares_everything_but_the_grid(paper):
     assert len(tiny.grid) == 16
     assert tiny.models == paper.models and tiny.test_cases == paper.test_cases and tiny.validation == paper.validation
     assert np.array_equal(tiny.freqs_hz, FREQS_HZ)
-    assert tiny.generate == paper.generate == {}
+    # shard settings are the one other difference: fewer environments per shard
+    assert {**tiny.generate, "envs_per_shard": None} == {**paper.generate, "envs_per_shard": None}
+    assert (tiny.generate["envs_per_shard"], paper.generate["envs_per_shard"]) == (4, 512)
     paper.grid.index_of(tiny.grid.table())  # every tiny environment is a paper environment
 
 

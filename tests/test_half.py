@@ -16,3 +16,10 @@ def test_conversions_are_bit_exact_with_numpy_over_every_half_and_hard_cases():
                         (np.arange(1, 2049, dtype=np.float32) + 0.5) * np.float32(2.0**-11)])
     np.testing.assert_array_equal(to_float16(x).view(np.uint16), x.astype(np.float16).view(np.uint16))
     assert to_float16(x.reshape(-1, 1)).shape == (len(x), 1)
+
+
+def test_read_only_input_is_converted_without_a_warning(recwarn):
+    h = np.linspace(0, 1, 101, dtype=np.float32).astype(np.float16)
+    h.setflags(write=False)
+    np.testing.assert_array_equal(to_float32(h), h.astype(np.float32))
+    assert not [w for w in recwarn if "writable" in str(w.message)]
