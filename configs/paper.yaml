@@ -70,3 +70,9 @@ models:                                   # Table 3; class counts are checked ag
   - {name: ResNet50-2-3-D, task: depth,    range_km: [9, 16],  classes: 30}
   - {name: ResNet50-2-4-R, task: range,    range_km: [14, 20], classes: 61}
   - {name: ResNet50-2-4-D, task: depth,    range_km: [14, 20], classes: 30}
+
+generate:                                 # datagen.plan: shards and evaluation sets (all keys optional)
+  seed: 0                                 # shuffles environments into shards; seeds evaluation spectrum and noise
+  envs_per_shard: 512                     # environments per shard group: 273 groups x 7 range blocks, 68-128 MB a shard
+  snr_db: [5, 10, 15, 20]                 # SNR evaluation sets on case 3 (Sec. III D 4, Eq. 16), dB
+  noise_realizations: 1                   # noisy copies of each SNR set

@@ -17,3 +17,9 @@ grid:                         # a subset of the Table 2 grid: extremes, or one i
     speed:       [1650.0, 1890.0, 2]      # m/s
     density:     [1.8, 1.8, 1]            # g/cm3
     attenuation: [0.05, 0.05, 1]          # dB/wavelength
+
+generate:                     # datagen.plan: 4 shard groups of 4 environments x 7 range blocks
+  seed: 0
+  envs_per_shard: 4
+  snr_db: [5, 10, 15, 20]
+  noise_realizations: 1

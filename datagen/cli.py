@@ -14,6 +14,11 @@ COMMANDS = {
     "modes": ("datagen.cmd_modes", "print the trapped modes of an environment at one frequency"),
     "field": ("datagen.cmd_field", "write the complex field (frequencies, source depths, ranges) to .npy"),
     "sensitivity": ("datagen.sensitivity", "Eq. 12 feature sensitivity around the baseline (Fig. 5): PNG + CSV"),
+    "generate": ("datagen.generate", "generate a config's replica grid and evaluation sets into shards, on Ray"),
+    "plan": ("datagen.plan", "print what generating a config takes: environments, samples, shards, bytes, core-hours"),
+    "verify": ("datagen.verify", "check every shard of a dataset against its manifest (size, sha256, records, values)"),
+    "read": ("datagen.reader", "print samples (features, range, depth, environment) of a dataset, or time its batched reader"),
+    "main": ("datagen.pipeline", "the main job: generate the tiny grid and its evaluation sets on Ray, verify it, plan the paper grid"),
 }
 
 
@@ -34,7 +39,8 @@ def check_band(field: str, freqs_hz, band):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m datagen", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m datagen", description="Normal-mode replicas, features and "
+                                     "datasets for single-hydrophone source localization (Niu et al., JASA 2019).")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_) in COMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)

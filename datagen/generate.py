@@ -1,0 +1,246 @@
+"""`python -m datagen generate --config C --out DIR`: the replica grid of a config into WebDataset
+shards (datagen.shards), on a pool of long-lived Ray actors.
+
+Each actor takes one shard group at a time (a seeded random subset of the environments, see
+datagen.plan), computes the field of each of its environments once, writes the group's range-block
+shards itself straight to DIR (local disk, or a filesystem every node mounts), and returns only
+their manifest rows: nothing large goes through the object store. The evaluation sets
+(datagen.evalsets) are tasks of the same pool.
+
+Where it runs: with --address or RAY_ADDRESS (set by `ray job submit`) it joins that cluster and
+starts one actor per CPU there; otherwise it starts a local Ray with one actor per core.
+
+Faults and reruns: a shard is written under a temporary name and renamed when complete, and its
+row is appended to DIR/manifest/journal.jsonl. An actor that dies is replaced and its task retried
+(up to TASK_RETRIES times: a task that kills every actor it runs on fails the job). Rerunning the
+same command skips every shard the journal lists whose file still has the recorded size and
+sha256, and writes the rest. The Parquet manifest is written at the end.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import ConfigError
+from .evalsets import eval_sets, write_set
+from .manifest import DATASET, append_journal, read_dataset, read_journal, write_json, write_manifest
+from .plan import make_plan
+from .shards import TMP_MARK, ShardWriter, record_members, replica, sha256_file, train_key
+
+TASK_RETRIES = 3
+
+
+@dataclass(frozen=True)
+class Task:
+    kind: str  # "train" (index = shard group) or "eval" (index into the evaluation sets)
+    index: int
+    expected: tuple  # journal rows of this task's shards from an earlier run, if all are there
+
+
+def write_group(plan, root: Path, group: int) -> list[dict]:
+    """Compute every environment of a shard group and write its range-block shards."""
+    c = plan.config
+    envs = plan.groups[group]
+    with contextlib.ExitStack() as stack:
+        writers = [stack.enter_context(ShardWriter(root / plan.shard_path(group, b))) for b in range(len(plan.blocks))]
+        for env in envs:
+            mag, norm = replica(c.grid.environment(int(env)), c.freqs_hz, c.source_depths_m, c.ranges_m)
+            for b, ((start, stop), w) in enumerate(zip(plan.blocks, writers)):
+                members = record_members(mag[:, start:stop], norm[:, start:stop], plan.header(env, b))
+                w.add(train_key(int(env), b), members, samples=mag.shape[0] * (stop - start))
+    return [{"path": plan.shard_path(group, b), "kind": "train", "group": group, "block": b, "records": w.info.records,
+             "samples": w.info.samples, "bytes": w.info.bytes, "sha256": w.info.sha256, "envs": envs.tolist()}
+            for b, w in enumerate(writers)]
+
+
+def intact(root: Path, row: dict) -> bool:
+    """The shard of a journal row is on disk with the recorded size and sha256."""
+    path = root / row["path"]
+    return path.is_file() and path.stat().st_size == row["bytes"] and sha256_file(path) == row["sha256"]
+
+
+class ShardActor:
+    """One per CPU; holds the plan, runs tasks. Made a Ray actor by `generate`."""
+
+    def __init__(self, config, with_eval: bool, root: str):
+        # Re-derived here (it is deterministic) so that the constructor arguments stay small and
+        # travel inside the actor's creation task, which is what a restart replays.
+        self.plan, self.sets = prepare(config, with_eval)
+        self.root = Path(root)
+        self._warm_up()
+
+    def _warm_up(self):
+        """Pay imports and first-call set-up once per actor, not in its first task."""
+        c = self.plan.config
+        # the full positions, so that every code path (and numba compile) of a task is taken
+        replica(c.grid.environment(0), c.freqs_hz, c.source_depths_m, c.ranges_m)
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def run(self, task: Task) -> dict:
+        cpu0 = time.process_time()
+        if task.expected and all(intact(self.root, row) for row in task.expected):
+            rows, reused = list(task.expected), True
+        elif task.kind == "train":
+            rows, reused = write_group(self.plan, self.root, task.index), False
+        else:
+            rows, reused = [write_set(self.sets[task.index], self.plan.config.freqs_hz, self.root)], False
+        envs = len(self.plan.groups[task.index]) if task.kind == "train" else 0
+        return {"rows": rows, "reused": reused, "envs": envs, "pid": os.getpid(), "cpu_s": time.process_time() - cpu0}
+
+
+class Progress:
+    """Shards and environments done, rate and ETA, on one line at most every `every_s` seconds."""
+
+    def __init__(self, shards: int, envs: int, out=sys.stderr, every_s: float = 2.0):
+        self.total_shards, self.total_envs, self.out, self.every_s = shards, envs, out, every_s
+        self.shards = self.envs = self.reused = self.new_envs = 0
+        self.t0 = self.last = time.monotonic()
+
+    def update(self, result: dict):
+        self.shards += len(result["rows"])
+        self.envs += result["envs"]
+        self.reused += len(result["rows"]) if result["reused"] else 0
+        self.new_envs += 0 if result["reused"] else result["envs"]
+        now = time.monotonic()
+        if now - self.last >= self.every_s or self.shards == self.total_shards:
+            self.last = now
+            rate = self.new_envs / max(now - self.t0, 1e-9)
+            left = self.total_envs - self.envs
+            eta = f"{left / rate:.0f} s" if rate > 0 else "?"
+            reused = f", {self.reused} reused" if self.reused else ""
+            print(f"generate: shards {self.shards}/{self.total_shards}{reused}, environments {self.envs}/"
+                  f"{self.total_envs} ({100 * self.envs / max(self.total_envs, 1):.0f}%), {rate:.1f} env/s, ETA {eta}",
+                  file=self.out, flush=True)
+
+
+def prepare(config, with_eval: bool = True):
+    """The plan and the evaluation sets: everything in the config that can fail, with no work done."""
+    plan = make_plan(config)
+    return plan, eval_sets(config, plan.settings) if with_eval else []
+
+
+def check_output(root: Path, plan) -> dict:
+    """The dataset.json of this plan, once root is known to be new, empty, or an earlier output of
+    this same plan (to resume)."""
+    info = json.loads(json.dumps(plan.dataset_info()))  # as it reads back from dataset.json
+    if (root / DATASET).is_file():
+        old = read_dataset(root)
+        if {k: v for k, v in old.items() if k != "config"} != {k: v for k, v in info.items() if k != "config"}:
+            raise ConfigError("--out", str(root), "an empty directory, or one written with this same grid and "
+                                                  "generate settings (to resume it)")
+    elif root.exists() and (not root.is_dir() or any(root.iterdir())):
+        raise ConfigError("--out", str(root), "a new or empty directory, or an earlier output of this job")
+    return info
+
+
+def make_tasks(plan, sets, journal: dict) -> list[Task]:
+    """One task per shard group and per evaluation set, carrying the journal rows of its shards
+    from an earlier run when they are all there (for a group: of the same environments)."""
+    tasks = []
+    for g, envs in enumerate(plan.groups):
+        rows = [journal.get(plan.shard_path(g, b)) for b in range(len(plan.blocks))]
+        known = all(rows) and all(r["envs"] == envs.tolist() for r in rows)
+        tasks.append(Task("train", g, tuple(rows) if known else ()))
+    for i, s in enumerate(sets):
+        tasks.append(Task("eval", i, (journal[s.path],) if s.path in journal else ()))
+    return tasks
+
+
+def remove_partial(root: Path):
+    """Delete shards left half-written by a dead writer (call only while no writer is alive)."""
+    for stale in root.glob(f"**/*{TMP_MARK}*"):
+        stale.unlink()
+
+
+def connect(address: str | None) -> bool:
+    """Join the cluster at address (or RAY_ADDRESS), else start a local Ray on this machine's cores.
+    Returns True if this call started or joined Ray (and should shut it down)."""
+    import ray
+    if ray.is_initialized():
+        return False
+    address = address or os.environ.get("RAY_ADDRESS")
+    if address:
+        ray.init(address=address, logging_level=logging.WARNING)
+    else:
+        ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, logging_level=logging.WARNING)
+    return True
+
+
+def generate(config, root, *, address: str | None = None, workers: int | None = None, with_eval: bool = True,
+             out=sys.stderr, on_result=None) -> dict:
+    """Generate (or complete) the dataset of `config` in `root`; returns a summary.
+
+    on_result(result) is called in the driver after each finished task (result: rows, reused, envs,
+    pid of the actor process that ran it, cpu_s it took there)."""
+    root = Path(root)
+    plan, sets = prepare(config, with_eval)
+    info = check_output(root, plan)
+    if workers is not None and workers < 1:
+        raise ConfigError("--workers", workers, "an integer >= 1")
+    root.mkdir(parents=True, exist_ok=True)
+    write_json(root / DATASET, info)
+    remove_partial(root)
+
+    tasks = make_tasks(plan, sets, read_journal(root))
+    import ray
+    from ray.util import ActorPool
+    t0 = time.monotonic()
+    started = connect(address)
+    actors = []
+    try:
+        n_workers = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        actor = ray.remote(ShardActor).options(num_cpus=1, max_restarts=-1, max_task_retries=TASK_RETRIES)
+        actors = [actor.remote(config, with_eval, str(root.resolve())) for _ in range(min(n_workers, len(tasks)))]
+        ray.get([a.pid.remote() for a in actors])  # started: the rate and ETA then count only work
+        t_work = time.monotonic()
+        progress = Progress(len(plan.groups) * len(plan.blocks) + len(sets), plan.n_envs, out)
+        print(f"generate: {len(tasks)} tasks on {len(actors)} actors, output {root}", file=out, flush=True)
+        done, pids, cpu_s = [], set(), 0.0
+        for result in ActorPool(actors).map_unordered(lambda a, t: a.run.remote(t), tasks):
+            if not result["reused"]:
+                append_journal(root, result["rows"])
+            done += result["rows"]
+            pids.add(result["pid"])
+            cpu_s += result["cpu_s"]
+            progress.update(result)
+            if on_result is not None:
+                on_result(result)
+    finally:
+        for a in actors:
+            ray.kill(a)
+        if started:
+            ray.shutdown()
+    remove_partial(root)
+    write_manifest(root, done, plan)
+    seconds = time.monotonic() - t_work
+    summary = {"shards": len(done), "reused": progress.reused, "environments": plan.n_envs,
+               "new_environments": progress.new_envs, "bytes": sum(r["bytes"] for r in done),
+               "samples": sum(r["samples"] for r in done if r["kind"] == "train"), "seconds": seconds,
+               "startup_seconds": t_work - t0, "actor_cpu_seconds": cpu_s, "workers": len(actors), "pids": sorted(pids)}
+    print(f"generate: done, {summary['shards']} shards ({summary['reused']} reused), {summary['bytes'] / 1e6:.1f} MB, "
+          f"{summary['samples']:,} training samples in {seconds:.1f} s (+ {t_work - t0:.1f} s starting Ray and actors)",
+          file=out, flush=True)
+    return summary
+
+
+def add_arguments(p):
+    p.add_argument("--config", required=True, help="config YAML (configs/tiny.yaml) or a name in configs/")
+    p.add_argument("--out", required=True, help="output directory (new, or an earlier output to resume)")
+    p.add_argument("--address", default=None, help="Ray cluster to join (default: RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--workers", type=int, default=None, help="actors (default: one per CPU of the cluster)")
+    p.add_argument("--no-eval", action="store_true", help="training shards only, no evaluation sets")
+
+
+def run(args) -> int:
+    from .grids import load_config
+    generate(load_config(args.config), args.out, address=args.address, workers=args.workers,
+             with_eval=not args.no_eval)
+    return 0

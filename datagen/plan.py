@@ -1,0 +1,194 @@
+"""What a generation job writes, decided before any work: settings, range blocks, shard groups, sizes.
+
+The `generate:` section of a config (all keys optional)::
+
+    generate:
+      seed: 0                    # shuffles environments into shards; seeds the evaluation noise and spectrum
+      envs_per_shard: 512        # environments per shard group (one tar per range block per group)
+      snr_db: [5, 10, 15, 20]    # SNR evaluation sets (Eq. 16), dB
+      noise_realizations: 1      # noisy copies per SNR evaluation set
+
+Each shard group is a seeded random subset of the environments (the groups partition the grid), so
+any subset of shards is a uniform sample of it. Group g writes train/b{block}/{g:05d}.tar for every
+range block, records in the group's random order.
+
+`python -m datagen plan --config configs/paper.yaml` prints the plan without generating anything.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError
+from .features import N_F
+from .labels import in_interval
+from .shards import FORMAT, archive_bytes, member_size, range_blocks, record_members, replica
+
+ROOT = Path(__file__).resolve().parent.parent
+REPLICAS_BENCH = ROOT / "bench" / "results" / "replicas.json"
+GENERATE_BENCH = ROOT / "bench" / "results" / "generate.json"
+PAPER_SAMPLES = (2e8, 8e8)  # training samples per model, Sec. III C
+
+
+@dataclass(frozen=True)
+class Settings:
+    seed: int = 0
+    envs_per_shard: int = 512
+    snr_db: tuple[float, ...] = (5.0, 10.0, 15.0, 20.0)
+    noise_realizations: int = 1
+
+    @classmethod
+    def from_config(cls, raw: dict) -> "Settings":
+        allowed = [f.name for f in fields(cls)]
+        for k in raw:
+            if k not in allowed:
+                raise ConfigError(f"generate.{k}", "unknown key", f"one of {allowed}")
+        s = {**{f.name: f.default for f in fields(cls)}, **raw}
+        for name, lo in (("seed", 0), ("envs_per_shard", 1), ("noise_realizations", 1)):
+            v = s[name]
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise ConfigError(f"generate.{name}", v, f"an integer >= {lo}")
+        snr = s["snr_db"]
+        if not isinstance(snr, (list, tuple)) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and -50 <= v <= 100 for v in snr) \
+                or len(set(snr)) != len(snr):
+            raise ConfigError("generate.snr_db", snr, "a list of distinct SNRs in [-50, 100] dB")
+        return cls(seed=s["seed"], envs_per_shard=s["envs_per_shard"],
+                   snr_db=tuple(float(v) for v in snr), noise_realizations=s["noise_realizations"])
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    config: object  # datagen.grids.Config
+    settings: Settings
+    blocks: tuple[tuple[int, int], ...]  # (start, stop) range indices
+    groups: tuple[np.ndarray, ...]  # environment indices of each shard group, in write order
+
+    @property
+    def n_envs(self) -> int:
+        return len(self.config.grid)
+
+    @staticmethod
+    def shard_path(group: int, block: int) -> str:
+        return f"train/b{block}/{group:05d}.tar"
+
+    def block_ranges_m(self, block: int) -> np.ndarray:
+        start, stop = self.blocks[block]
+        return self.config.ranges_m[start:stop]
+
+    def model_blocks(self, spec) -> tuple[int, ...]:
+        """The blocks a model reads: its interval is exactly their union (see shards.range_blocks)."""
+        return tuple(b for b in range(len(self.blocks)) if in_interval(spec, self.block_ranges_m(b)).all())
+
+    def samples(self, spec) -> int:
+        """Training samples a model sees: environments x depths x ranges in its interval."""
+        n_ranges = sum(len(self.block_ranges_m(b)) for b in self.model_blocks(spec))
+        return self.n_envs * len(self.config.source_depths_m) * n_ranges
+
+    def header(self, env: int, block: int) -> dict:
+        """The JSON header of a training record: its labels and provenance."""
+        return {"env": int(env), "block": block, "params": self.config.grid.parameters(int(env)),
+                "depths_m": self.config.source_depths_m.tolist(), "ranges_m": self.block_ranges_m(block).tolist()}
+
+    def record_sizes(self, block: int) -> list[int]:
+        """Sizes of the tar members of one training record of this block (header of environment 0)."""
+        z, r, f = len(self.config.source_depths_m), len(self.block_ranges_m(block)), len(self.config.freqs_hz)
+        members = record_members(np.zeros((z, r, f), np.float16), np.zeros((z, r), np.float32), self.header(0, block))
+        return [member_size(b) for b in members.values()]
+
+    def shard_bytes(self, group: int, block: int) -> int:
+        return archive_bytes(self.record_sizes(block) * len(self.groups[group]))
+
+    def dataset_info(self) -> dict:
+        """dataset.json: what a reader needs without the config."""
+        c = self.config
+        return {
+            "format": FORMAT, "config": str(c.path), "n_environments": self.n_envs,
+            "settings": asdict(self.settings), "groups": len(self.groups),
+            "freqs_hz": c.freqs_hz.tolist(), "source_depths_m": c.source_depths_m.tolist(),
+            "ranges_m": c.ranges_m.tolist(), "blocks": [list(b) for b in self.blocks],
+            "models": [{**asdict(m), "blocks": list(self.model_blocks(m))} for m in c.models],
+            "grid_axes": {k: v.tolist() for k, v in c.grid.axes.items()},
+        }
+
+
+def make_plan(config) -> Plan:
+    """Check the generate settings and lay out the job; no work, nothing written."""
+    settings = Settings.from_config(config.generate)
+    f = config.freqs_hz
+    if len(f) < N_F:  # Eq. 4 needs one whole segment of n_f frequencies
+        raise ConfigError("positions.freqs_hz", [float(f[0]), float(f[-1]), len(f)],
+                          f"a band of at least n_f = {N_F} frequencies, so that Eq. 4 can segment it")
+    n = len(config.grid)
+    order = np.random.default_rng(settings.seed).permutation(n)
+    groups = tuple(np.array_split(order, math.ceil(n / settings.envs_per_shard)))
+    return Plan(config, settings, range_blocks(config.ranges_m, config.models), groups)
+
+
+def ms_per_env(config) -> tuple[float, str]:
+    """Engine milliseconds per environment per core: from bench/results/replicas.json if it is there,
+    else measured now on three grid environments (after one warm-up)."""
+    if REPLICAS_BENCH.is_file():
+        ms = float(json.loads(REPLICAS_BENCH.read_text())["engine_ms_per_env_core"])
+        return ms, str(REPLICAS_BENCH.relative_to(ROOT))
+    envs = [config.grid.environment(i) for i in np.linspace(0, len(config.grid) - 1, 4).astype(int)]
+    args = (config.freqs_hz, config.source_depths_m, config.ranges_m)
+    replica(envs[0], *args)
+    t0 = time.perf_counter()
+    for env in envs[1:]:
+        replica(env, *args)
+    return 1e3 * (time.perf_counter() - t0) / 3, "measured now (3 environments)"
+
+
+def ray_core_ms_per_env() -> float | None:
+    """Core-milliseconds per environment end to end through Ray with shard writing, as measured by
+    bench/generate.py (bench/results/generate.json), if it has run."""
+    if GENERATE_BENCH.is_file():
+        return float(json.loads(GENERATE_BENCH.read_text())["ray_core_ms_per_env"])
+    return None
+
+
+def report(plan: Plan) -> str:
+    c = plan.config
+    blocks = [plan.block_ranges_m(b) for b in range(len(plan.blocks))]
+    lines = [f"config        {c.path}",
+             f"environments  {plan.n_envs:,}",
+             f"positions     {len(c.source_depths_m)} depths x {len(c.ranges_m)} ranges "
+             f"x {len(c.freqs_hz)} frequencies",
+             "range blocks  " + ", ".join(f"[{r[0] / 1e3:g}, {r[-1] / 1e3:g}] km" for r in blocks),
+             "samples per model (paper: 2e8 to 8e8):"]
+    for m in c.models:
+        n = plan.samples(m)
+        flag = "" if PAPER_SAMPLES[0] <= n <= PAPER_SAMPLES[1] else "   (outside the paper's span)"
+        interval = f"[{m.interval_m[0] / 1e3:g}, {m.interval_m[1] / 1e3:g}] km"
+        lines.append(f"  {m.name:<16} {interval:<12} {n:>14,}  {n:.2e}{flag}")
+    shard_bytes = [plan.shard_bytes(g, b) for g in range(len(plan.groups)) for b in range(len(plan.blocks))]
+    total = sum(shard_bytes)
+    n_samples = plan.n_envs * len(c.source_depths_m) * len(c.ranges_m)
+    lines += [f"shards        {len(shard_bytes):,} ({len(plan.groups):,} groups of <= {plan.settings.envs_per_shard} "
+              f"environments x {len(plan.blocks)} blocks), "
+              f"{min(shard_bytes) / 1e6:.1f} to {max(shard_bytes) / 1e6:.1f} MB each",
+              f"bytes on disk {total / 1e9:,.2f} GB for {n_samples:,} samples: "
+              f"{total / n_samples:.1f} bytes per sample"]
+    ms, source = ms_per_env(c)
+    hours = plan.n_envs * ms / 3.6e6
+    lines.append(f"core-hours    {hours:,.2f} for the engine at {ms:.2f} ms per environment ({source})")
+    if (ray_ms := ray_core_ms_per_env()) is not None:
+        lines.append(f"              {plan.n_envs * ray_ms / 3.6e6:,.2f} end to end through Ray with shard writing, at "
+                     f"{ray_ms:.2f} core-ms per environment ({GENERATE_BENCH.relative_to(ROOT)})")
+    return "\n".join(lines)
+
+
+def add_arguments(p):
+    p.add_argument("--config", required=True, help="config YAML (configs/paper.yaml) or a name in configs/")
+
+
+def run(args) -> int:
+    from .grids import load_config
+    print(report(make_plan(load_config(args.config))))
+    return 0

@@ -1,0 +1,151 @@
+"""The generation job on a real local Ray (session fixture ray_local): output, resume, faults,
+and config errors before any Ray work."""
+import json
+import os
+import signal
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from datagen.generate import generate
+from datagen.grids import load_config
+from datagen.manifest import JOURNAL, read_journal, read_shards
+from datagen.shards import TMP_MARK, read_records
+from datagen.verify import verify
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = load_config(ROOT / "configs" / "tiny.yaml")
+BLOCKS = 7
+
+
+def env_counts(root: Path) -> dict[int, Counter]:
+    """block -> Counter of environment indices over the records actually on disk."""
+    counts = {b: Counter() for b in range(BLOCKS)}
+    for path in (root / "train").rglob("*.tar"):
+        for key, _ in read_records(path.read_bytes()):
+            env, block = key[1:].split("-b")
+            counts[int(block)][int(env)] += 1
+    return counts
+
+
+def assert_complete(root: Path):
+    assert verify(root) == []
+    for block, c in env_counts(root).items():
+        assert sorted(c) == list(range(16)) and set(c.values()) == {1}, block
+    assert not list(root.rglob(f"*{TMP_MARK}*"))
+
+
+def test_tiny_dataset_is_complete_with_manifest(tiny_dataset):
+    root, summary = tiny_dataset
+    assert_complete(root)
+    assert summary["shards"] == 4 * BLOCKS + 10 and summary["reused"] == 0 and summary["workers"] == 2
+    assert summary["samples"] == 16 * 30 * 191
+    shards = read_shards(root).to_pylist()
+    train = [r for r in shards if r["kind"] == "train"]
+    assert len(train) == 28 and {r["block"] for r in train} == set(range(BLOCKS))
+    assert all(len(r["sha256"]) == 64 and r["bytes"] == (root / r["path"]).stat().st_size for r in shards)
+    envs = pq.read_table(root / "manifest" / "envs.parquet").to_pydict()
+    assert sorted(envs["env"]) == list(range(16))
+    group_of = {e: r["group"] for r in train for e in r["envs"]}
+    assert all(group_of[e] == g for e, g in zip(envs["env"], envs["group"]))
+    assert envs["water_depth_m"][envs["env"].index(15)] == TINY.grid.parameters(15)["water_depth_m"]
+    assert {"sediment_speed_m_s", "basement_speed_m_s"} <= set(envs)
+    info = json.loads((root / "dataset.json").read_text())
+    assert info["groups"] == 4 and len(info["blocks"]) == BLOCKS
+
+
+def test_rerun_reuses_everything(copy_dataset, ray_local):
+    root = copy_dataset()
+    mtimes = {p: p.stat().st_mtime_ns for p in root.rglob("*.tar")}
+    summary = generate(TINY, root)
+    assert summary["reused"] == summary["shards"] == 38 and summary["new_environments"] == 0
+    assert {p: p.stat().st_mtime_ns for p in root.rglob("*.tar")} == mtimes
+
+
+def test_resume_regenerates_only_missing_and_damaged_shards(copy_dataset, ray_local):
+    root = copy_dataset()
+    rows = {r["path"]: r for r in read_shards(root).to_pylist()}
+    gone, damaged, eval_gone = "train/b2/00001.tar", "train/b5/00003.tar", "eval/case2.tar"
+    (root / gone).unlink()
+    (root / eval_gone).unlink()
+    with open(root / damaged, "r+b") as f:
+        f.seek(5000)
+        f.write(b"\xff" * 8)
+    (root / "train/b0/00000.tar.tmp-deadbeef").write_bytes(b"half a shard")  # a crashed writer's leftover
+    untouched = {p: p.stat().st_mtime_ns for p in root.rglob("*.tar") if "/b2/" not in str(p) and "/b5/" not in str(p)
+                 and p.name != "case2.tar" and "00001" not in p.name and "00003" not in p.name}
+    summary = generate(TINY, root)
+    # groups 1 and 3 (7 shards each) and one evaluation set are rewritten
+    assert summary["shards"] - summary["reused"] == 2 * BLOCKS + 1 and summary["new_environments"] == 8
+    assert_complete(root)
+    after = {r["path"]: r for r in read_shards(root).to_pylist()}
+    assert after[gone]["sha256"] == rows[gone]["sha256"]  # regeneration is bit-identical
+    assert after[damaged]["sha256"] == rows[damaged]["sha256"]
+    assert {p: p.stat().st_mtime_ns for p in untouched} == untouched
+
+
+def test_killed_actor_is_replaced_and_its_task_retried(tmp_path, ray_local):
+    killed = []
+
+    def kill_first_writer(result):
+        if not killed:  # its actor already holds its next task: kill it in the middle of that
+            killed.append(result["pid"])
+            os.kill(result["pid"], signal.SIGKILL)
+
+    root = tmp_path / "data"
+    summary = generate(TINY, root, on_result=kill_first_writer)
+    assert killed and len(set(summary["pids"]) - set(killed)) >= 2  # a replacement actor did work
+    assert_complete(root)
+    # the journal has every shard once per completed task, and no shard twice
+    journal_paths = [json.loads(line)["path"] for line in (root / JOURNAL).read_text().splitlines()]
+    assert sorted(set(journal_paths)) == sorted(read_journal(root)) and len(read_journal(root)) == 38
+
+
+POSITIONS = "positions:\n  freqs_hz: [{f}]\n  source_depths_m: [{z}]\n  ranges_km: [1.0, 20.0, 191]\n"
+NO_RAY = {**os.environ, "RAY_ADDRESS": "127.0.0.1:9"}  # nobody listens: any Ray work would fail otherwise
+BAD_CONFIGS = {
+    "unknown generate key": ("generate:\n  seed: 0\n  shard_bytes: 5\n", "generate.shard_bytes"),
+    "unknown top-level key": ("colour: blue\n", "colour"),
+    "grid count": ("n_environments: 17\n", "n_environments"),
+    "source below the shallowest bottom": (POSITIONS.format(f="100.0, 200.0, 101", z="2.0, 70.0, 35"),
+                                           "positions.source_depths_m"),
+    "band Eq. 4 cannot segment": (POSITIONS.format(f="100.0, 110.0, 11", z="2.0, 60.0, 30"), "positions.freqs_hz"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CONFIGS))
+def test_config_errors_stop_before_ray_with_nothing_written(case, tmp_path):
+    text, field = BAD_CONFIGS[case]
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(f"base: {ROOT / 'configs' / 'tiny.yaml'}\n{text}")
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "datagen", "generate", "--config", str(cfg), "--out", str(out)],
+                       capture_output=True, text=True, cwd=ROOT, env=NO_RAY, timeout=60)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {field}:"), r.stderr
+    assert not out.exists()
+
+
+def test_output_of_another_plan_is_refused(copy_dataset, tmp_path):
+    root = copy_dataset()
+    r = subprocess.run([sys.executable, "-m", "datagen", "generate", "--config", "paper", "--out", str(root)],
+                       capture_output=True, text=True, cwd=ROOT, env=NO_RAY, timeout=60)
+    assert r.returncode == 2 and "error: --out:" in r.stderr
+
+
+def test_main_job_generates_verifies_and_plans(tmp_path):
+    """`python -m datagen main`: its own local Ray (a second one beside ray_local is fine)."""
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"} | {"RAY_AUTH_MODE": "disabled"}
+    out = tmp_path / "tiny"
+    r = subprocess.run([sys.executable, "-m", "datagen", "main", "--out", str(out)], capture_output=True, text=True,
+                       cwd=ROOT, env=env, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    assert "generate: done, 38 shards (0 reused)" in r.stderr
+    assert f"verify: every shard of {out} matches its manifest" in r.stdout
+    assert "139,392" in r.stdout and "798,716,160" in r.stdout and "core-hours" in r.stdout
+    assert verify(out) == [] and (out / "eval" / "case3-snr10.tar").is_file()

@@ -1,0 +1,76 @@
+"""The generation plan: settings, shard groups, samples per model, sizes, and `python -m datagen plan`."""
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from datagen.errors import ConfigError
+from datagen.grids import load_config
+from datagen.plan import PAPER_SAMPLES, Settings, make_plan
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = load_config("paper")
+TINY = load_config("tiny")
+
+
+def with_generate(cfg, **kw):
+    return dataclasses.replace(cfg, generate={**cfg.generate, **kw})
+
+
+@pytest.mark.parametrize("key, value, field", [
+    ("shard_size", 3, "generate.shard_size"),
+    ("envs_per_shard", 0, "generate.envs_per_shard"),
+    ("envs_per_shard", 2.5, "generate.envs_per_shard"),
+    ("seed", -1, "generate.seed"),
+    ("seed", True, "generate.seed"),
+    ("snr_db", "loud", "generate.snr_db"),
+    ("snr_db", [5, 10, 5], "generate.snr_db"),
+    ("noise_realizations", 0, "generate.noise_realizations"),
+])
+def test_bad_settings_name_their_field(key, value, field):
+    with pytest.raises(ConfigError) as e:
+        make_plan(with_generate(TINY, **{key: value}))
+    assert e.value.field == field
+
+
+def test_band_too_narrow_for_eq4_is_refused():
+    cfg = dataclasses.replace(TINY, freqs_hz=np.linspace(100, 110, 11))
+    with pytest.raises(ConfigError) as e:
+        make_plan(cfg)
+    assert e.value.field == "positions.freqs_hz"
+
+
+def test_groups_are_a_seeded_partition_of_the_grid():
+    plan = make_plan(TINY)
+    assert Settings.from_config(TINY.generate).envs_per_shard == 4 and len(plan.groups) == 4
+    flat = np.concatenate(plan.groups)
+    assert sorted(flat.tolist()) == list(range(16))
+    assert not np.array_equal(flat, np.arange(16))  # shuffled, not in grid order
+    same, other = make_plan(TINY), make_plan(with_generate(TINY, seed=1))
+    assert all(np.array_equal(a, b) for a, b in zip(plan.groups, same.groups))
+    assert not all(np.array_equal(a, b) for a, b in zip(plan.groups, other.groups))
+
+
+def test_paper_samples_per_model_are_the_papers():
+    plan = make_plan(PAPER)
+    n = {m.name: plan.samples(m) for m in PAPER.models}
+    assert n["ResNet50-1"] == 139392 * 30 * 191
+    assert n["ResNet50-2-1-R"] == n["ResNet50-2-1-D"] == 139392 * 30 * 51
+    assert n["ResNet50-2-2-R"] == n["ResNet50-2-3-D"] == 139392 * 30 * 71
+    assert n["ResNet50-2-4-D"] == 139392 * 30 * 61
+    assert all(PAPER_SAMPLES[0] <= v <= PAPER_SAMPLES[1] for v in n.values())
+    assert len(plan.groups) == 273 and sum(map(len, plan.groups)) == 139392
+
+
+def test_plan_command_prints_without_generating():
+    r = subprocess.run([sys.executable, "-m", "datagen", "plan", "--config", "configs/paper.yaml"],
+                       capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    out = r.stdout
+    assert "139,392" in out and "798,716,160" in out and "1,911" in out and "core-hours" in out
+    assert "outside the paper's span" not in out
+    bytes_per_sample = float(out.split("bytes on disk")[1].split(":")[1].split()[0])
+    assert bytes_per_sample <= 220

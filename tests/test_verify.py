@@ -1,0 +1,72 @@
+"""`datagen verify` on a good dataset and on damaged copies: it names the bad shards."""
+import hashlib
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from datagen.manifest import SHARDS, SHARD_SCHEMA, read_shards
+from datagen.shards import ShardWriter, from_npy, read_records
+from datagen.verify import verify
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_verify(root):
+    return subprocess.run([sys.executable, "-m", "datagen", "verify", str(root)], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
+
+
+def test_good_dataset_verifies(tiny_dataset):
+    r = run_verify(tiny_dataset[0])
+    assert r.returncode == 0 and "38 shards OK" in r.stdout, r.stdout + r.stderr
+
+
+def test_truncated_and_corrupted_shards_are_named(copy_dataset):
+    root = copy_dataset()
+    truncated, corrupted = root / "train/b3/00002.tar", root / "eval/case1.tar"
+    truncated.write_bytes(truncated.read_bytes()[:-7000])
+    data = bytearray(corrupted.read_bytes())
+    data[len(data) // 2] ^= 0x10
+    corrupted.write_bytes(bytes(data))
+    r = run_verify(root)
+    assert r.returncode == 1
+    bad = sorted(line.split(":")[0] for line in r.stdout.splitlines())
+    assert bad == ["BAD eval/case1.tar", "BAD train/b3/00002.tar"], r.stdout
+    assert "truncated" in r.stdout and "corrupted" in r.stdout
+
+
+def test_missing_stray_and_out_of_range_values(copy_dataset):
+    """A shard whose sha256 matches the manifest but whose values are wrong (a buggy writer)
+    is caught by the value checks; a shard gone with its manifest row breaks coverage."""
+    root = copy_dataset()
+    (root / "train/b6/00000.tar").unlink()
+    (root / "train/b6/00001.tar").unlink()
+    (root / "train/b1/99999.tar").write_bytes(b"")
+    rows = [r for r in read_shards(root).to_pylist() if r["path"] != "train/b6/00001.tar"]
+    row = next(r for r in rows if r["path"] == "train/b4/00001.tar")
+    records = list(read_records((root / row["path"]).read_bytes()))
+    with ShardWriter(root / row["path"]) as w:
+        for i, (key, members) in enumerate(records):
+            if i == 1:
+                mag = from_npy(members["mag.npy"]).copy()
+                mag[0, 0, 0] = np.nan
+                members = {**members, "mag.npy": mag}
+            w.add(key, members, 0)
+    row.update(bytes=w.info.bytes, sha256=w.info.sha256)
+    pq.write_table(pa.Table.from_pylist(rows, schema=SHARD_SCHEMA), root / SHARDS)
+    problems = dict(verify(root))
+    assert set(problems) == {"train/b6/00000.tar", "train/b4/00001.tar", "train/b1/99999.tar", "train/b6"}
+    assert problems["train/b6/00000.tar"] == "missing"
+    assert "not finite" in problems["train/b4/00001.tar"]
+    assert "not in the manifest" in problems["train/b1/99999.tar"]
+    assert problems["train/b6"].startswith("4 environments missing")
+
+
+def test_sha256_in_manifest_is_the_files(tiny_dataset):
+    root = tiny_dataset[0]
+    for r in read_shards(root).to_pylist()[:5]:
+        assert hashlib.sha256((root / r["path"]).read_bytes()).hexdigest() == r["sha256"]
