@@ -1,0 +1,70 @@
+# KubeRay RayJob: generate the paper's replica grid on Kubernetes (KubeRay operator >= 1.1).
+#
+#   docker build -f cluster/Dockerfile -t REGISTRY/oceanloc:2.60.1 . && docker push REGISTRY/oceanloc:2.60.1
+#   kubectl apply -f cluster/rayjob.yaml
+#   kubectl logs -f job/oceanloc-generate          # the submitter's log: progress lines of `generate`
+#
+# The shards go to the ReadWriteMany volume `oceanloc-data` (NFS, EFS, Filestore, CephFS, ...),
+# mounted at /data in the head and in every worker: actors write their shards there directly.
+# The cluster is deleted when the job finishes; the volume stays.
+apiVersion: v1
+kind: PersistentVolumeClaim
+metadata:
+  name: oceanloc-data
+spec:
+  accessModes: [ReadWriteMany]
+  storageClassName: nfs                         # a class of your cluster that offers ReadWriteMany
+  resources:
+    requests:
+      storage: 250Gi                           # the paper grid is 168 GB (python -m datagen plan)
+---
+apiVersion: ray.io/v1
+kind: RayJob
+metadata:
+  name: oceanloc-generate
+spec:
+  entrypoint: python -m datagen generate --config /home/ray/oceanloc/configs/paper.yaml --out /data/paper
+  shutdownAfterJobFinishes: true
+  ttlSecondsAfterFinished: 600
+  backoffLimit: 2                               # a rerun resumes: finished shards are kept
+  rayClusterSpec:
+    rayVersion: "2.60.1"
+    headGroupSpec:
+      rayStartParams:
+        num-cpus: "0"                           # the head only drives; actors run on the workers
+        dashboard-host: 0.0.0.0
+      template:
+        spec:
+          containers:
+            - name: ray-head
+              image: REGISTRY/oceanloc:2.60.1
+              resources:
+                requests: {cpu: "2", memory: 8Gi}
+                limits: {cpu: "2", memory: 8Gi}
+              ports:
+                - {containerPort: 6379, name: gcs-server}
+                - {containerPort: 8265, name: dashboard}
+              volumeMounts:
+                - {name: data, mountPath: /data}
+          volumes:
+            - name: data
+              persistentVolumeClaim: {claimName: oceanloc-data}
+    workerGroupSpecs:
+      - groupName: cpu
+        replicas: 8
+        minReplicas: 8
+        maxReplicas: 8
+        rayStartParams: {}
+        template:
+          spec:
+            containers:
+              - name: ray-worker
+                image: REGISTRY/oceanloc:2.60.1
+                resources:
+                  requests: {cpu: "32", memory: 64Gi}
+                  limits: {cpu: "32", memory: 64Gi}
+                volumeMounts:
+                  - {name: data, mountPath: /data}
+            volumes:
+              - name: data
+                persistentVolumeClaim: {claimName: oceanloc-data}

@@ -1,0 +1,69 @@
+"""cluster/: the Ray cluster-launcher config and the KubeRay RayJob load, and what they run exists."""
+import argparse
+import importlib
+import re
+import shlex
+from pathlib import Path
+
+import ray
+import yaml
+
+from datagen.cli import COMMANDS
+
+ROOT = Path(__file__).resolve().parent.parent
+CLUSTER = ROOT / "cluster"
+
+
+def parse_datagen(command: str, home: str) -> tuple[str, argparse.Namespace]:
+    """Parse `python -m datagen CMD ...` with the command's own arguments; home maps to the repo."""
+    words = shlex.split(command.replace(home, str(ROOT)))
+    i = words.index("datagen")
+    assert words[i - 2:i] == ["python", "-m"], command
+    name, args = words[i + 1], words[i + 2:]
+    p = argparse.ArgumentParser(prog=name, exit_on_error=False)
+    importlib.import_module(COMMANDS[name][0]).add_arguments(p)
+    return name, p.parse_args(args)
+
+
+def test_cluster_launcher_config_is_valid_and_runs_the_package():
+    from ray.autoscaler._private.util import validate_config
+    cfg = yaml.safe_load((CLUSTER / "ray-cluster.yaml").read_text())
+    validate_config(cfg)  # Ray's own schema check, as `ray up` does
+    assert cfg["docker"]["image"].startswith(f"rayproject/ray:{ray.__version__}-")
+    assert (ROOT / cfg["file_mounts"]["~/oceanloc"] / "pyproject.toml").is_file()
+    commands = [c for c in cfg["setup_commands"] if "-m datagen" in c]
+    assert commands and "pip install -e ~/oceanloc" in cfg["setup_commands"]
+    for c in commands:
+        name, args = parse_datagen(c, "~/oceanloc")
+        assert Path(args.config).is_file()
+    # the submit command in the header runs generate on the shared mount
+    header = (CLUSTER / "ray-cluster.yaml").read_text()
+    submit = re.search(r"python -m datagen generate[^\n]*", header).group(0)
+    name, args = parse_datagen(submit, "~/oceanloc")
+    assert name == "generate" and (ROOT / args.config).is_file() and args.out.startswith("/mnt/oceanloc/")
+    assert "/mnt/oceanloc" in cfg["initialization_commands"][2]
+    assert any("/mnt/oceanloc" in o for o in cfg["docker"]["run_options"])  # the mount, inside the container
+
+
+def test_rayjob_manifest_runs_generate_on_the_shared_volume():
+    docs = list(yaml.safe_load_all((CLUSTER / "rayjob.yaml").read_text()))
+    pvc, job = docs
+    assert pvc["kind"] == "PersistentVolumeClaim" and pvc["spec"]["accessModes"] == ["ReadWriteMany"]
+    assert job["apiVersion"] == "ray.io/v1" and job["kind"] == "RayJob"
+    spec = job["spec"]
+    assert spec["rayClusterSpec"]["rayVersion"] == ray.__version__
+    name, args = parse_datagen(spec["entrypoint"], "/home/ray/oceanloc")
+    assert name == "generate" and Path(args.config).is_file()
+    groups = [spec["rayClusterSpec"]["headGroupSpec"]] + spec["rayClusterSpec"]["workerGroupSpecs"]
+    for g in groups:
+        pod = g["template"]["spec"]
+        (container,) = pod["containers"]
+        mounts = {m["name"]: m["mountPath"] for m in container["volumeMounts"]}
+        claims = {v["name"]: v["persistentVolumeClaim"]["claimName"] for v in pod["volumes"]}
+        assert any(args.out.startswith(mounts[n] + "/") and claims[n] == pvc["metadata"]["name"] for n in mounts)
+        assert container["image"].endswith(f"oceanloc:{ray.__version__}")
+    # the image the manifest names is built from cluster/Dockerfile, which installs this repository
+    docker = (CLUSTER / "Dockerfile").read_text()
+    assert f"FROM rayproject/ray:{ray.__version__}-" in docker and "pip install" in docker
+    copied = [s for src in re.findall(r"^COPY \S+ (.+) /home/ray/oceanloc/?\S*$", docker, re.M) for s in src.split()]
+    assert {"pyproject.toml", "datagen", "configs"} <= set(copied) and all((ROOT / s).exists() for s in copied)
