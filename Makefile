@@ -18,11 +18,11 @@ install-test: torch
 	$(PY) -m pip install -q -e ".[test]"
 
 run: install
-	$(PY) -m datagen field --env configs/environments/baseline.yaml --out $(OUT)/baseline/p.npy
-	$(PY) -m datagen sensitivity --out $(OUT)/sensitivity
+	$(PY) -m datagen main --out $(OUT)/tiny
 
 test: install-test
 	$(PY) -m pytest -q
 
 bench: install-test
 	$(PY) bench/replicas.py
+	$(PY) bench/generate.py
