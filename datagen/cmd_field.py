@@ -4,7 +4,9 @@ from __future__ import annotations
 import numpy as np
 
 from .cli import add_band, check_band
+from .atomic import atomic_path
 from .errors import ConfigError
+from .grids import uniform
 
 
 def add_arguments(p):
@@ -16,16 +18,21 @@ def add_arguments(p):
     add_band(p)
 
 
+MAX_GRID_POINTS = 100_000
+
+
 def grid_spec(field: str, spec: str) -> np.ndarray:
-    """'lo:hi:step' (inclusive) -> values, exactly spaced."""
+    """'lo:hi:step' (inclusive) -> values as typed (rounded to 12 significant digits)."""
     try:
         lo, hi, step = (float(s) for s in spec.split(":"))
     except ValueError:
         raise ConfigError(field, spec, "LO:HI:STEP, three numbers") from None
-    if not step > 0 or hi < lo:
-        raise ConfigError(field, spec, "STEP > 0 and HI >= LO")
+    if not np.isfinite([lo, hi, step]).all() or not step > 0 or hi < lo:
+        raise ConfigError(field, spec, "finite LO:HI:STEP with STEP > 0 and HI >= LO")
     n = int(np.floor((hi - lo) / step + 1e-9)) + 1
-    return lo + step * np.arange(n)
+    if n > MAX_GRID_POINTS:
+        raise ConfigError(field, spec, f"at most {MAX_GRID_POINTS:,} points")
+    return uniform(field, [lo, lo + step * (n - 1), n]) if n > 1 else np.array([lo])
 
 
 def run(args) -> int:
@@ -39,15 +46,14 @@ def run(args) -> int:
     check_band("--freqs", freqs, args.band)
     depths = grid_spec("--depths", args.depths)
     ranges_m = 1000.0 * grid_spec("--ranges-km", args.ranges_km)
-    check_positions(env, depths, ranges_m)
+    check_positions(env, depths, ranges_m, "--depths", "--ranges-km", ("km", 1000.0))
     out = Path(args.out)
     if out.suffix != ".npy":
         raise ConfigError("--out", str(out), "a path ending in .npy")
     p = pressure(env, freqs, depths, ranges_m)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp.npy")
-    np.save(tmp, p)
-    tmp.replace(out)  # atomic: a reader never sees half a file
+    with atomic_path(out) as tmp:
+        np.save(tmp, p)
     print(f"wrote {out}: complex64 {p.shape} = ({len(freqs)} frequencies {freqs[0]:g}-{freqs[-1]:g} Hz, "
           f"{len(depths)} source depths {depths[0]:g}-{depths[-1]:g} m, {len(ranges_m)} ranges "
           f"{ranges_m[0] / 1e3:g}-{ranges_m[-1] / 1e3:g} km)")

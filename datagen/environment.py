@@ -52,10 +52,6 @@ class Layer(NamedTuple):
     def bottom_m(self) -> float:
         return float(self.depth_m[-1])
 
-    @property
-    def isovelocity(self) -> bool:
-        return bool(np.all(self.speed_m_s == self.speed_m_s[0]))
-
 
 @dataclass(frozen=True)
 class Environment:

@@ -1,4 +1,5 @@
 """One error type for every bad input, so the CLI can print one line and exit non-zero."""
+import math
 
 
 class ConfigError(ValueError):
@@ -15,7 +16,7 @@ def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=F
         v = float(value)
     except (TypeError, ValueError):
         raise ConfigError(field, value, "a number") from None
-    if v != v:
+    if isinstance(value, bool) or not math.isfinite(v):
         raise ConfigError(field, value, "a finite number")
     bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
     bad_hi = hi is not None and (v >= hi if hi_open else v > hi)
@@ -24,5 +25,6 @@ def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=F
         right = ")" if hi_open else "]"
         lo_s = "-inf" if lo is None else f"{lo:g}"
         hi_s = "inf" if hi is None else f"{hi:g}"
+        right = ")" if hi is None else right
         raise ConfigError(field, v, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
     return v

@@ -23,13 +23,16 @@ from .modes import Modes, solve
 KRAKEN_FIELD_FACTOR = 1j * np.sqrt(2 * np.pi) * np.exp(1j * np.pi / 4)
 
 
-def check_positions(env: Environment, source_depths_m, ranges_m):
-    """Sources must sit in the water (0, depth) and ranges be positive, before any work."""
+def check_positions(env: Environment, source_depths_m, ranges_m, depth_field="source_depths",
+                    range_field="ranges", range_unit=("m", 1.0)):
+    """Sources must sit in the water (0, depth) and ranges be positive, before any work. Errors
+    name the caller's fields; range_unit (name, metres per unit) says how the user gave ranges."""
     for i, z in enumerate(np.atleast_1d(source_depths_m)):
-        check_range(f"source_depths[{i}]", z, 0, env.water_depth_m, lo_open=True, hi_open=True,
+        check_range(f"{depth_field}[{i}]", z, 0, env.water_depth_m, lo_open=True, hi_open=True,
                     unit=f"m (in the water of depth {env.water_depth_m:g} m)")
+    unit, per = range_unit
     for i, r in enumerate(np.atleast_1d(ranges_m)):
-        check_range(f"ranges[{i}]", r, 0, None, lo_open=True, unit="m")
+        check_range(f"{range_field}[{i}]", r / per, 0, None, lo_open=True, unit=unit)
 
 
 @njit(cache=True)

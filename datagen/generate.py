@@ -219,6 +219,9 @@ def generate(config, root, *, address: str | None = None, workers: int | None = 
         if started:
             ray.shutdown()
     remove_partial(root)
+    # a run without evaluation sets keeps those an earlier run wrote
+    done += [r for r in read_journal(root).values() if r["kind"] == "eval" and intact(root, r)
+             and r["path"] not in {d["path"] for d in done}]
     write_manifest(root, done, plan)
     seconds = time.monotonic() - t_work
     summary = {"shards": len(done), "reused": progress.reused, "environments": plan.n_envs,

@@ -19,6 +19,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from .atomic import atomic_path
 from .errors import ConfigError
 
 JOURNAL = "manifest/journal.jsonl"
@@ -42,9 +43,8 @@ SHARD_SCHEMA = pa.schema([
 def write_json(path: Path, obj):
     """Write JSON atomically (temporary name, then rename)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=1) + "\n")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(obj, indent=1) + "\n")
 
 
 def append_journal(root, rows: list[dict]):
@@ -83,9 +83,8 @@ def write_manifest(root, shard_rows: list[dict], plan):
     envs = pa.table({"env": np.arange(plan.n_envs), "group": group, **table})
     for name, t in ((SHARDS, shards), (ENVS, envs)):
         path = root / name
-        tmp = path.with_name(path.name + ".tmp")
-        pq.write_table(t, tmp)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            pq.write_table(t, tmp)
 
 
 def read_shards(root) -> pa.Table:

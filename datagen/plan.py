@@ -114,6 +114,10 @@ class Plan:
             "ranges_m": c.ranges_m.tolist(), "blocks": [list(b) for b in self.blocks],
             "models": [{**asdict(m), "blocks": list(self.model_blocks(m))} for m in c.models],
             "grid_axes": {k: v.tolist() for k, v in c.grid.axes.items()},
+            # the shared water column and the evaluation environments: a resume must not mix physics
+            "fixed": {k: ([list(p) for p in v] if k == "ssp" else v) for k, v in c.grid.fixed.items()},
+            "eval_environments": {"validation": c.validation.to_dict(),
+                                  **{name: e.to_dict() for name, e in c.test_cases.items()}},
         }
 
 

@@ -10,6 +10,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .atomic import atomic_path
+
 
 class Sweep(NamedTuple):
     name: str  # Environment field, or "source_range_m" / "source_depth_m"
@@ -69,12 +71,26 @@ def sensitivity(env, freqs_hz, source_range_m: float, source_depth_m: float, pro
     return out
 
 
+def check_sweeps(env, source_range_m: float, source_depth_m: float):
+    """Every environment and position of every sweep is valid, before any work: the source must
+    stay in the water of the shallowest swept water depth, and the depth sweep in env's water."""
+    from .field import check_positions
+
+    for s in SWEEPS:
+        values = sweep_values(s)
+        if s.name == "source_depth_m":
+            check_positions(env, values, [source_range_m], f"sweep {s.label}")
+        elif s.name != "source_range_m":
+            for v in values:
+                check_positions(env.replace(**{s.name: v}), [source_depth_m], [source_range_m], "--source-depth")
+
+
 def baseline_value(env, s: Sweep, source_range_m, source_depth_m) -> float:
     return {"source_range_m": source_range_m, "source_depth_m": source_depth_m}.get(s.name) or getattr(env, s.name)
 
 
 def write_csv(path, result, env, source_range_m, source_depth_m):
-    with open(path, "w") as f:
+    with atomic_path(path) as tmp, open(tmp, "w") as f:
         f.write("parameter,unit,value,baseline,mse\n")
         for s in SWEEPS:
             values, mse = result[s.name]
@@ -102,7 +118,8 @@ def plot(path, result, env, source_range_m, source_depth_m):
     fig.suptitle(f"Feature sensitivity around the baseline (source {source_range_m / 1e3:g} km, "
                  f"{source_depth_m:g} m; 100-200 Hz)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -123,7 +140,8 @@ def run(args) -> int:
 
     env = Environment.from_yaml(args.env) if args.env else BASELINE
     r_m = 1000.0 * args.source_range_km
-    check_positions(env, [args.source_depth], [r_m])
+    check_positions(env, [args.source_depth], [r_m], "--source-depth", "--source-range-km", ("km", 1000.0))
+    check_sweeps(env, r_m, args.source_depth)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0, done = time.perf_counter(), [0]

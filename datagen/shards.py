@@ -35,12 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import TMP_MARK
 from .half import to_float16
 from .labels import in_interval
 
 FORMAT = "oceanloc-shards/1"
 MAG, NORM, HEADER = "mag.npy", "norm.npy", "json"
-TMP_MARK = ".tmp-"  # in the name of every shard still being written
+
 _TAR_BLOCK = 512
 
 
@@ -222,15 +223,20 @@ class ShardWriter:
 
     def __exit__(self, exc_type, exc, tb):
         try:
-            if exc_type is None:  # end-of-archive marker and padding, as tarfile.TarFile.close writes them
-                self._put(bytes(2 * _TAR_BLOCK))
-                self._put(bytes(-self._offset % tarfile.RECORDSIZE))
-        finally:
-            self._file.close()
+            try:
+                if exc_type is None:  # end-of-archive marker and padding, as tarfile.TarFile.close writes them
+                    self._put(bytes(2 * _TAR_BLOCK))
+                    self._put(bytes(-self._offset % tarfile.RECORDSIZE))
+            finally:
+                self._file.close()
+            if exc_type is None:
+                os.replace(self.tmp, self.path)
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)  # a failed finish (disk full) leaves nothing behind
+            raise
         if exc_type is not None:
             self.tmp.unlink(missing_ok=True)
             return False
-        os.replace(self.tmp, self.path)
         self.info = ShardInfo(self.path, self._records, self._samples, self._offset, self._hash.hexdigest())
         return False
 

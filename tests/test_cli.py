@@ -75,7 +75,7 @@ def test_bad_input_gets_one_line_naming_the_field(env_file, change, args, field)
 def test_source_deeper_than_the_water_is_refused_and_nothing_is_written(env_file, tmp_path):
     out = tmp_path / "p.npy"
     r = cli("field", "--env", env_file(), "--out", out, "--depths", "2:80:2")
-    assert r.returncode == 2 and "source_depths" in r.stderr and "in the water" in r.stderr
+    assert r.returncode == 2 and r.stderr.startswith("error: --depths[34]: got 70.0") and "in the water" in r.stderr
     assert not out.exists()
 
 
@@ -105,3 +105,22 @@ def test_sensitivity_writes_csv_and_png(tmp_path):
     assert peak["sediment_speed_m_s"] > 10 * peak["basement_attenuation_db_wl"]
     assert (tmp_path / "sensitivity.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "ETA" in r.stdout
+
+
+@pytest.mark.parametrize("args, field", [
+    (("--ranges-km", "0:20:0.1"), "--ranges-km[0]"),        # in the user's unit: km
+    (("--ranges-km", "1:inf:1"), "--ranges-km"),
+    (("--freqs", "100:nan:1"), "--freqs"),
+])
+def test_field_grid_errors_name_the_option_as_typed(env_file, tmp_path, args, field):
+    r = cli("field", "--env", env_file(), "--out", tmp_path / "p.npy", *args)
+    assert r.returncode == 2 and r.stderr.startswith(f"error: {field}:"), r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_sensitivity_checks_every_sweep_before_any_work(tmp_path):
+    """The water-depth sweep goes down to 65 m: a 66 m source fails at once, nothing written."""
+    out = tmp_path / "s"
+    r = cli("sensitivity", "--source-depth", 66, "--out", out)
+    assert r.returncode == 2 and r.stderr.startswith("error: --source-depth[0]: got 66.0")
+    assert not out.exists() and "ETA" not in r.stdout

@@ -74,3 +74,26 @@ def test_plan_command_prints_without_generating():
     assert "outside the paper's span" not in out
     bytes_per_sample = float(out.split("bytes on disk")[1].split(":")[1].split()[0])
     assert bytes_per_sample <= 220
+
+
+def test_resume_refuses_an_output_written_with_other_physics(tmp_path):
+    """The shared SSP and receiver height are part of a dataset's identity, not only the grid."""
+    import json
+
+    from datagen.generate import check_output
+    from datagen.grids import load_config
+    from datagen.manifest import DATASET
+    from datagen.plan import make_plan
+
+    tiny = load_config("tiny")
+    root = tmp_path / "data"
+    root.mkdir()
+    (root / DATASET).write_text(json.dumps(make_plan(tiny).dataset_info()))
+    check_output(root, make_plan(tiny))  # the same plan resumes
+    from datagen.grids import EnvironmentGrid
+
+    other = dataclasses.replace(tiny, grid=EnvironmentGrid(
+        tiny.grid.axes, {**tiny.grid.fixed, "ssp": ((0.0, 1500.0), (73.0, 1480.0))}))
+    with pytest.raises(ConfigError) as e:
+        check_output(root, make_plan(other))
+    assert e.value.field == "--out"
