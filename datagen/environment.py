@@ -28,7 +28,7 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from .errors import ConfigError, check_range
+from .errors import ConfigError, check_keys, check_range
 
 MAX_DEPTH_M = 10_000.0
 MAX_SPEED_M_S = 10_000.0
@@ -137,11 +137,11 @@ class Environment:
     def from_dict(cls, d: dict) -> "Environment":
         if not isinstance(d, dict):
             raise ConfigError("environment", d, "a mapping with keys water, sediment, basement, receiver_height")
-        _keys("environment", d, required={"water", "sediment", "basement"}, optional={"receiver_height"})
+        check_keys("environment", d, ("water", "sediment", "basement"), ("receiver_height",))
         w, s, b = d["water"], d["sediment"], d["basement"]
-        _keys("water", w, required={"depth", "ssp"}, optional={"density", "attenuation"})
-        _keys("sediment", s, required={"thickness", "speed", "density", "attenuation"})
-        _keys("basement", b, required={"speed", "density", "attenuation"})
+        check_keys("water", w, ("depth", "ssp"), ("density", "attenuation"))
+        check_keys("sediment", s, ("thickness", "speed", "density", "attenuation"))
+        check_keys("basement", b, ("speed", "density", "attenuation"))
         return cls(
             water_depth_m=w["depth"], ssp=w["ssp"],
             water_density_g_cm3=w.get("density", 1.0), water_attenuation_db_wl=w.get("attenuation", 0.0),
@@ -165,17 +165,6 @@ class Environment:
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
-
-
-def _keys(where: str, d, required: set, optional: set = frozenset()):
-    if not isinstance(d, dict):
-        raise ConfigError(where, d, f"a mapping with keys {sorted(required | optional)}")
-    missing = required - d.keys()
-    if missing:
-        raise ConfigError(f"{where}.{sorted(missing)[0]}", "missing", "a required key")
-    unknown = d.keys() - required - optional
-    if unknown:
-        raise ConfigError(f"{where}.{sorted(unknown)[0]}", "unknown key", f"one of {sorted(required | optional)}")
 
 
 def _check_ssp(ssp) -> tuple:

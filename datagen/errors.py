@@ -1,5 +1,6 @@
 """One error type for every bad input, so the CLI can print one line and exit non-zero."""
 import math
+from collections.abc import Mapping
 
 
 class ConfigError(ValueError):
@@ -8,6 +9,19 @@ class ConfigError(ValueError):
     def __init__(self, field: str, value, allowed: str):
         self.field, self.value, self.allowed = field, value, allowed
         super().__init__(f"{field}: got {value!r}; allowed: {allowed}")
+
+
+def check_keys(where: str, d, required, optional=()):
+    """d is a mapping with every required key and nothing unknown; where '' is the top level."""
+    allowed = [*required, *optional]
+    if not isinstance(d, Mapping):
+        raise ConfigError(where, d, f"a mapping with keys {allowed}")
+    for k in d:
+        if k not in allowed:
+            raise ConfigError(f"{where}.{k}".lstrip("."), "unknown key", f"one of {allowed}")
+    for k in required:
+        if k not in d:
+            raise ConfigError(f"{where}.{k}".lstrip("."), "missing", "a required key")
 
 
 def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=False, unit=""):

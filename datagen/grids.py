@@ -36,7 +36,7 @@ import numpy as np
 import yaml
 
 from .environment import Environment
-from .errors import ConfigError
+from .errors import ConfigError, check_keys
 from .labels import ModelSpec, step2_models
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
@@ -138,14 +138,14 @@ def load_config(path) -> Config:
     """Read and check a config file; `path` may also be a bare name in configs/ ('paper', 'tiny')."""
     path = _resolve(path)
     raw = _read(path, seen=())
-    _keys("", raw, _REQUIRED, _OPTIONAL)
+    check_keys("", raw, _REQUIRED, _OPTIONAL)
     shared = _shared(raw)
     grid = _grid(raw["grid"], shared)
     claimed = raw["n_environments"]
     if isinstance(claimed, bool) or not isinstance(claimed, int) or claimed != len(grid):
         raise ConfigError("n_environments", claimed,
                           f"{len(grid)}, the product of the grid counts {' x '.join(map(str, grid.shape))}")
-    _keys("positions", raw["positions"], ("freqs_hz", "source_depths_m", "ranges_km"))
+    check_keys("positions", raw["positions"], ("freqs_hz", "source_depths_m", "ranges_km"))
     pos = raw["positions"]
     freqs_hz = uniform("positions.freqs_hz", pos["freqs_hz"])
     source_depths_m = uniform("positions.source_depths_m", pos["source_depths_m"])
@@ -221,22 +221,9 @@ def _read(path: Path, seen: tuple) -> dict:
     return {**_read(base, seen + (path.resolve(),)), **raw}
 
 
-def _keys(where: str, d, required, optional=()):
-    """d is a mapping with every required key and nothing unknown; where '' is the top level."""
-    allowed = list(required) + list(optional)
-    if not isinstance(d, Mapping):
-        raise ConfigError(where, d, f"a mapping with keys {allowed}")
-    for k in d:
-        if k not in allowed:
-            raise ConfigError(f"{where}.{k}".lstrip("."), "unknown key", f"one of {allowed}")
-    for k in required:
-        if k not in d:
-            raise ConfigError(f"{where}.{k}".lstrip("."), "missing", "a required key")
-
-
 def _shared(raw: dict) -> dict:
     """The shared Environment YAML parts: water (without depth) and receiver_height."""
-    _keys("water", raw["water"], ("ssp",), ("density", "attenuation"))
+    check_keys("water", raw["water"], ("ssp",), ("density", "attenuation"))
     return {"water": dict(raw["water"]), "receiver_height": raw["receiver_height"]}
 
 
@@ -267,10 +254,10 @@ def _origin(where: str, field: str, d: Mapping, shared: dict) -> str:
 
 
 def _grid(raw, shared: dict) -> EnvironmentGrid:
-    _keys("grid", raw, ("water", "sediment", "basement"))
+    check_keys("grid", raw, ("water", "sediment", "basement"))
     axes = {}
     for section, key, name in GRID_PARAMETERS:
-        _keys(f"grid.{section}", raw[section], [k for s, k, _ in GRID_PARAMETERS if s == section])
+        check_keys(f"grid.{section}", raw[section], [k for s, k, _ in GRID_PARAMETERS if s == section])
         axes[name] = uniform(f"grid.{section}.{key}", raw[section][key])
 
     def corner(c: int) -> Environment:
@@ -287,7 +274,7 @@ def _grid(raw, shared: dict) -> EnvironmentGrid:
 
 
 def _models(labels, rows) -> tuple[ModelSpec, ...]:
-    _keys("labels", labels, ("step1_edges_km", "range_step_km", "depth_classes_m"))
+    check_keys("labels", labels, ("step1_edges_km", "range_step_km", "depth_classes_m"))
     edges_m = _km_list("labels.step1_edges_km", labels["step1_edges_km"])
     step_km = labels["range_step_km"]
     if isinstance(step_km, bool) or not isinstance(step_km, (int, float)) or not step_km > 0:
@@ -300,7 +287,7 @@ def _models(labels, rows) -> tuple[ModelSpec, ...]:
         raise ConfigError("models", rows, "a list of {name, task, range_km, classes}")
     models = []
     for i, row in enumerate(rows):
-        _keys(f"models[{i}]", row, ("name", "task", "range_km", "classes"))
+        check_keys(f"models[{i}]", row, ("name", "task", "range_km", "classes"))
         interval_m = _km_list(f"models.{row['name']}.range_km", row["range_km"], length=2)
         classes = {"interval": {"edges_m": edges_m},
                    "range": {"first_m": interval_m[0], "last_m": interval_m[1], "step_m": step_m},
