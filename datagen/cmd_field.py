@@ -39,7 +39,8 @@ def run(args) -> int:
     from pathlib import Path
 
     from .environment import Environment
-    from .field import check_positions, pressure
+    from .field import check_positions, pressure_from_modes
+    from .modes import solve
 
     env = Environment.from_yaml(args.env)
     freqs = grid_spec("--freqs", args.freqs)
@@ -50,7 +51,7 @@ def run(args) -> int:
     out = Path(args.out)
     if out.suffix != ".npy":
         raise ConfigError("--out", str(out), "a path ending in .npy")
-    p = pressure(env, freqs, depths, ranges_m)
+    p = pressure_from_modes(solve(env, freqs), depths, ranges_m)  # inputs checked above, in the user's terms
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:
         np.save(tmp, p)

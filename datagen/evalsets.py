@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .shards import ShardWriter, magnitudes, record_members
+from .shards import ShardWriter, record_members, unit_spectra
 
 TEST_DEPTH_M = 12.0
 #: part -> (source depths in m or None for all of the config's, ranges in m)
@@ -121,7 +121,7 @@ def write_set(es: EvalSet, freqs_hz, root) -> dict:
                 if es.snr_db is not None:
                     extra["noise"] = noise(observed, es.snr_db, es.rng(1, i, k))
                     observed = observed + extra["noise"]
-                mag, norm = magnitudes(observed.transpose(2, 0, 1))
+                mag, norm = unit_spectra(np.abs(observed))
                 header = {"set": es.name, "part": part.name, "env_name": es.env_name, "environment": es.env.to_dict(),
                           "depths_m": list(part.depths_m), "ranges_m": list(part.ranges_m),
                           "freqs_hz": np.asarray(freqs_hz).tolist(), "seed": es.seed, "spectrum": spectrum is not None,

@@ -31,7 +31,8 @@ from .errors import ConfigError
 from .evalsets import eval_sets, write_set
 from .manifest import DATASET, append_journal, read_dataset, read_journal, write_json, write_manifest
 from .plan import make_plan
-from .shards import TMP_MARK, ShardWriter, record_members, replica, sha256_file, train_key
+from .atomic import TMP_MARK
+from .shards import ShardWriter, record_members, replica, sha256_file, train_key
 
 TASK_RETRIES = 3
 

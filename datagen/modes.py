@@ -4,16 +4,17 @@ The model is KRAKEN's: pressure-release surface, fluid layers with sound speed l
 SSP nodes, a fluid basement halfspace, trapped modes only (phase speed below the basement
 speed, KRAKEN's cHigh), lossless modes first and attenuation added by first-order perturbation.
 
-Method (not KRAKEN's finite differences, but the same continuous problem solved to ~1e-12):
-the depth equation (u'/rho)' + (omega^2/c^2 - k^2) u / rho = 0 is integrated from the surface
-as the 2-vector y = (u, u'/rho) through sublayers. In an isovelocity sublayer the propagator is
-exact (cos/sin or cosh/sinh). Where c varies, sublayers use the 4th-order Magnus propagator
-(two Gauss points), which stays exact for constant c. The Pruefer angle theta, with
-tan(theta) = u / (u'/rho), counts the zeros of u exactly (phase advance in oscillatory sublayers,
-sign changes in evanescent ones), so Theta(k^2) = theta(bottom) - theta_bc(k^2) is continuous and
-strictly decreasing, and mode m (m = 0, 1, ...) is its root Theta = m*pi. The mode count is read
-from Theta at the cutoff, so no mode can be missed or doubled; roots are polished with a
-vectorized Illinois iteration over every (frequency, mode) pair at once.
+Method (not KRAKEN's finite differences, but the same continuous problem solved to ~1e-11):
+the depth equation (u'/rho)' + (omega^2/c^2 - k^2) u / rho = 0 is integrated as the 2-vector
+y = (u, u'/rho) through sublayers. In an isovelocity sublayer the propagator is exact (cos/sin or
+cosh/sinh). Where c varies, sublayers use the 4th-order Magnus propagator (two Gauss points),
+which stays exact for constant c. The Pruefer angle theta, with tan(theta) = u / (u'/rho), counts
+the zeros of u exactly (phase advance in oscillatory sublayers, sign changes in evanescent ones).
+Two sweeps, down from the surface and up from the basement condition, meet at the slowest sound
+speed; Theta(k^2), the sum of their angles there minus pi, is continuous and strictly decreasing,
+and mode m (m = 0, 1, ...) is its root Theta = m*pi. The mode count is read from Theta at the
+cutoff, so no mode can be missed or doubled; roots are polished by a safeguarded Newton
+iteration (slope from the Pruefer identity) over every (frequency, mode) pair at once.
 
 Conventions (KRAKEN's): time dependence such that the field goes as exp(-i k r), so Im k < 0;
 modes normalized to integral(phi^2 / rho dz) = 1 including the basement tail; rho in g/cm3.

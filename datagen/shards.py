@@ -73,11 +73,6 @@ def unit_spectra(a) -> tuple[np.ndarray, np.ndarray]:
     return to_float16(a * scale[..., None]), norm
 
 
-def magnitudes(p) -> tuple[np.ndarray, np.ndarray]:
-    """Complex pressure (F, Z, R) -> `unit_spectra` of its modulus."""
-    return unit_spectra(np.abs(np.asarray(p)).transpose(1, 2, 0))
-
-
 def replica(env, freqs_hz, source_depths_m, ranges_m) -> tuple[np.ndarray, np.ndarray]:
     """The replica job of one environment: modes, |p| at every (depth, range), `unit_spectra`."""
     from .field import magnitudes_from_modes

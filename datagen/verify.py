@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from .manifest import SHARDS, read_dataset, read_shards
-from .shards import HEADER, MAG, NORM, TMP_MARK, from_npy, read_records, train_key
+from .atomic import TMP_MARK
+from .shards import HEADER, MAG, NORM, from_npy, read_records, train_key
 
 
 def check_shard(root: str, row: dict, info: dict) -> str | None:

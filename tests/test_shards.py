@@ -10,8 +10,9 @@ import pytest
 from datagen.grids import load_config
 from datagen.labels import in_interval
 from datagen.plan import make_plan
-from datagen.shards import (ShardWriter, TMP_MARK, archive_bytes, from_npy, magnitudes, member_size, npy_header,
-                            range_blocks, read_records, record_members, tar_header, train_key)
+from datagen.shards import (ShardWriter, TMP_MARK, archive_bytes, from_npy, member_size, npy_header,
+                            range_blocks, read_records, record_members, tar_header, train_key,
+                            unit_spectra)
 
 PAPER = load_config("paper")
 HEADER = {"env": 0, "depths_m": [2, 4], "ranges_m": [1, 2, 3, 4, 5]}
@@ -39,6 +40,11 @@ def test_magnitudes_unit_norm_float16_and_zero_sample():
     n = np.linalg.norm(mag.astype(np.float64), axis=-1)
     assert np.allclose(n[np.arange(3) != 1], 1, atol=1e-3) and n[1, 2] == 0 and np.isfinite(mag).all()
     np.testing.assert_allclose(mag[0, 0] * norm[0, 0], ref[0, 0], rtol=2e-3)
+
+
+def magnitudes(p):
+    """Complex pressure (F, Z, R) -> unit_spectra of its modulus, samples (Z, R, F)."""
+    return unit_spectra(np.abs(p).transpose(1, 2, 0))
 
 
 def _write(path, n=3, fail=False):
