@@ -7,6 +7,7 @@ COMMANDS = {
     "localize": ("infer.localize", "range and depth, with 90% credible intervals, of spectra in a .npy (JSON + CSV)"),
     "calibrate": ("infer.calibrate", "fit each model's temperature on the validation set; store it in the bundle"),
     "evaluate": ("infer.evaluate", "the paper's tests (Figs. 7-10, 13) on a dataset's evaluation sets: metrics.json, PNGs"),
+    "trial": ("infer.trial", "a synthetic replay of the sea experiment (Sec. IV): .wav, front end, cascade, Figs. 12-13"),
     "export": ("infer.export", "write the bundle's models as ONNX for onnxruntime (same answers as torch, tested)"),
 }
 

@@ -10,7 +10,11 @@ On the evaluation sets that `datagen generate` writes (datagen.evalsets), with t
   with --compare (models trained with noise augmentation, say);
 - the full cascade over 1-20 km on cases 1-4 (range and depth MAE and the error-percentage curves
   of Fig. 13), with the coverage of its 90 % credible intervals;
-- calibration: each model's validation NLL and ECE before and after its temperature.
+- calibration: each model's validation NLL and ECE before and after its temperature;
+- with --baseline mfp, the matched-field baselines (infer.mfp, Eq. 14) on the same samples: the
+  exhaustive search over the replicas (--replicas, default the dataset's training shards) on every
+  test above, and focalization on --focalize samples of each case's 1-20 km line; the step-1
+  interval of an MFP estimate is the interval its range falls in. Seconds per sample beside them.
 
 Writes OUT/metrics.json (every number), one PNG per figure, and OUT/README.md with this run's
 numbers beside the paper's (infer/paper.py).
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +40,13 @@ def add_arguments(p):
     p.add_argument("--models", required=True, help="the bundle: a runs directory with models.json (python -m train all)")
     p.add_argument("--data", required=True, help="the dataset with its evaluation sets (python -m datagen generate)")
     p.add_argument("--out", required=True, help="report directory: metrics.json, README.md, PNGs")
-    p.add_argument("--backend", choices=("torch", "onnx"), default="torch")
+    p.add_argument("--backend", choices=("torch", "onnx", "onnx-int8"), default="torch")
     p.add_argument("--compare", default=None, metavar="BUNDLE",
                    help="a second bundle (e.g. noise-augmented models) whose SNR curves Fig. 10 shows beside")
+    p.add_argument("--baseline", choices=("mfp",), default=None, help="also run the matched-field baselines (infer.mfp)")
+    p.add_argument("--replicas", default=None, help="--baseline mfp: the replica database (default: --data's training shards)")
+    p.add_argument("--focalize", type=int, default=1, metavar="N",
+                   help="--baseline mfp: focalized MFP on N samples per case (default 1; about 30 s each)")
 
 
 def part(dataset, set_name: str, name: str):
@@ -79,20 +88,70 @@ def cascade_test(loc, dataset, set_name: str) -> dict:
     """The full cascade over 1-20 km at 12 m (range) and at 6, 8, 10 km over depths (depth), with the
     coverage of the 90 % credible intervals."""
     mag, r, _ = part(dataset, set_name, "step1")
+    t0 = time.perf_counter()
     est = loc.localize(mag.astype(np.float32))
+    seconds = (time.perf_counter() - t0) / len(mag)
     r_err = np.abs(est.range_km - r / 1e3)
     in_r = (est.range_ci_km[:, 0] <= r / 1e3 + 1e-9) & (r / 1e3 <= est.range_ci_km[:, 1] + 1e-9)
     mag, r2, z = part(dataset, set_name, "step2-depth")
     est2 = loc.localize(mag.astype(np.float32))
     d_err = np.abs(est2.depth_m - z)
     in_d = (est2.depth_ci_m[:, 0] <= z + 1e-9) & (z <= est2.depth_ci_m[:, 1] + 1e-9)
-    return {"range_mae_km": float(r_err.mean()), "depth_mae_m": float(d_err.mean()),
+    return {"range_mae_km": float(r_err.mean()), "depth_mae_m": float(d_err.mean()), "seconds_per_sample": seconds,
             "range_coverage_90": float(in_r.mean()), "depth_coverage_90": float(in_d.mean()),
             "range_errors_km": r_err.tolist(), "depth_errors_m": d_err.tolist(),
             "range_km": (r / 1e3).tolist(), "range_pred_km": est.range_km.tolist()}
 
 
-def evaluate(models, data, out, backend: str = "torch", compare=None) -> dict:
+MFP_PARTS = (("step1", "step1"), ("step2-range", "range"), ("step2-depth", "depth"))
+
+
+def mfp_tests(loc, ds, replicas, sets: list[str], focalize_n: int) -> dict:
+    """The baselines on every part of every set: one exhaustive pass over the replicas for all of
+    them, then focalization on focalize_n samples of each case's step-1 line."""
+    from datagen.labels import label
+    from .mfp import Space, exhaustive, focalize
+    parts = [(s, name, key, *part(ds, s, name)) for s in sets for name, key in MFP_PARTS]
+    found = exhaustive(replicas, np.concatenate([p[3] for p in parts]), loc.n_f)
+    per = found.seconds / found.range_m.size
+    out, i = {"exhaustive": {"seconds_per_sample": per, "replicas": found.replicas}}, 0
+    for set_name, name, key, mag, r, z in parts:
+        er, ez = found.range_m[i:i + len(r)], found.depth_m[i:i + len(r)]
+        t = out["exhaustive"].setdefault(set_name, {})
+        if key == "step1":
+            true1, pred1 = label(loc.step1, r), label(loc.step1, np.clip(er, *loc.step1.interval_m))
+            t["step1_accuracy_percent"] = 100 * float(np.mean(pred1 == true1))
+            t["step1"] = {"range_km": (r / 1e3).tolist(), "pred": pred1.tolist(), "range_pred_km": (er / 1e3).tolist()}
+            t["range_errors_km"] = (np.abs(er - r) / 1e3).tolist()
+        elif key == "range":
+            t["range_mae_km"] = float(np.mean(np.abs(er - r)) / 1e3)
+            t["range"] = {"true": (r / 1e3).tolist(), "pred": (er / 1e3).tolist()}
+        else:
+            t["depth_mae_m"] = float(np.mean(np.abs(ez - z)))
+            t["depth"] = {"true": z.tolist(), "pred": ez.tolist()}
+            t["depth_errors_m"] = np.abs(ez - z).tolist()
+        i += len(r)
+    if focalize_n:
+        space, fo = Space.of_dataset(replicas.info), {}
+        j = 0
+        for set_name, name, key, mag, r, z in parts:
+            if key == "step1" and set_name in CASES:
+                for k in np.unique(np.linspace(0, len(r) - 1, focalize_n + 2)[1:-1].round().astype(int)):
+                    print(f"evaluate: focalized MFP, {set_name} at {r[k] / 1e3:.1f} km", file=sys.stderr, flush=True)
+                    f = focalize(mag[k], space, x0=space.start(found, j + k), seed=int(k))
+                    fo.setdefault(set_name, []).append({"range_km": r[k] / 1e3, "depth_m": float(z[k]),
+                                                        "range_pred_km": f.range_m / 1e3, "depth_pred_m": f.depth_m,
+                                                        "phi": f.phi, "evaluations": f.evaluations, "seconds": f.seconds})
+            j += len(r)
+        every = [v for rows in fo.values() for v in rows]
+        out["focalized"] = {**fo, "seconds_per_sample": float(np.mean([v["seconds"] for v in every])),
+                            "range_mae_km": float(np.mean([abs(v["range_pred_km"] - v["range_km"]) for v in every])),
+                            "depth_mae_m": float(np.mean([abs(v["depth_pred_m"] - v["depth_m"]) for v in every]))}
+    return out
+
+
+def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=None, replicas=None,
+             focalize_n: int = 1) -> dict:
     from datagen.reader import Dataset
     from .calibration import calibrate
     from .figures import draw_all
@@ -120,6 +179,10 @@ def evaluate(models, data, out, backend: str = "torch", compare=None) -> dict:
         m["compare"] = {"bundle": str(compare), "snr": {s[9:]: step_tests(other, ds, s) for s in snrs}}
     print("evaluate: the cascade over 1-20 km (Fig. 13)", file=sys.stderr, flush=True)
     m["cascade"] = {c: cascade_test(loc, ds, c) for c in CASES}
+    if baseline == "mfp":
+        print("evaluate: matched-field baselines (infer.mfp)", file=sys.stderr, flush=True)
+        sets = list(CASES) + (["case3-spectrum"] if "spectrum" in m else []) + snrs
+        m["baseline"] = mfp_tests(loc, ds, Dataset(replicas) if replicas else ds, sets, focalize_n)
     m["calibration"] = calibrate(loc, ds)
     m["figures"] = draw_all(m, out)
     (out / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
@@ -143,6 +206,30 @@ def report_markdown(m: dict) -> str:
         pr, pd = p["snr_range_mae_km"].get(s, "-"), p["snr_depth_mae_m"].get(s, "-")
         snr.append(f"| {s} | {t['step1_accuracy_percent']:.1f} | {t.get('range_mae_km', float('nan')):.3f} ({pr}) | "
                    f"{t.get('depth_mae_m', float('nan')):.2f} ({pd}) |")
+    base = []
+    if "baseline" in m:
+        b = m["baseline"]["exhaustive"]
+        t0 = float(np.mean([m["cascade"][c]["seconds_per_sample"] for c in CASES]))
+        base = ["\n\n## Matched-field baselines (infer.mfp, Eq. 14) on the same samples\n",
+                f"Exhaustive over {m['baseline']['exhaustive']['replicas']:,} replicas: "
+                f"{b['seconds_per_sample']:.3g} s per sample; the cascade: {t0:.3g} s per sample; the paper: SAGA "
+                f"{p['saga_s_per_sample']:g} s, networks {p['prediction_s_per_sample']:g} s.\n",
+                "| set | step-1 accuracy % (networks) | range MAE km, 4-11 km (networks) | depth MAE m (networks) |",
+                "|---|---|---|---|"]
+        nets = {**m["cases"], **({"case3-spectrum": m["spectrum"]} if "spectrum" in m else {}),
+                **{f"case3-snr{k}": v for k, v in m["snr"].items()}}
+        for name, t in b.items():
+            if isinstance(t, dict) and name in nets:
+                n = nets[name]
+                base.append(f"| {name} | {t['step1_accuracy_percent']:.1f} ({n['step1_accuracy_percent']:.1f}) | "
+                            f"{t['range_mae_km']:.3f} ({n.get('range_mae_km', float('nan')):.3f}) | "
+                            f"{t['depth_mae_m']:.2f} ({n.get('depth_mae_m', float('nan')):.2f}) |")
+        if "focalized" in m["baseline"]:
+            fo = m["baseline"]["focalized"]
+            n = sum(len(v) for v in fo.values() if isinstance(v, list))
+            base.append(f"\nFocalized (differential evolution over the ten parameters, started from the exhaustive "
+                        f"match) on {n} samples of the cases' 1-20 km lines: range MAE {fo['range_mae_km']:.3f} km, depth "
+                        f"MAE {fo['depth_mae_m']:.2f} m, {fo['seconds_per_sample']:.1f} s per sample.")
     cal = ["| model | T | val NLL before / after | ECE before / after |", "|---|---|---|---|"]
     for name, c in m["calibration"].items():
         cal.append(f"| {name} | {c['temperature']:.3f} | {c['nll_before']:.3f} / {c['nll_after']:.3f} | "
@@ -151,9 +238,13 @@ def report_markdown(m: dict) -> str:
     return (f"# Evaluation report\n\nBundle `{m['bundle']}`, data `{m['data']}`, backend {m['backend']}. "
             f"Paper: Niu et al., JASA 146(1), 2019 (Sec. III D).\n\n## Cases 1-4 (Figs. 7, 8, 13)\n\n"
             + "\n".join(rows) + "\n\n## Noise (Fig. 10, case 3; the paper's models were trained without noise)\n\n"
-            + "\n".join(snr) + "\n\n## Calibration (validation set)\n\n" + "\n".join(cal) + f"\n\n## Figures\n\n{figs}\n")
+            + "\n".join(snr) + "\n".join(base) + "\n\n## Calibration (validation set)\n\n" + "\n".join(cal) + f"\n\n## Figures\n\n{figs}\n")
 
 
 def run(args) -> int:
-    evaluate(args.models, args.data, args.out, args.backend, args.compare)
+    if args.focalize < 0:
+        raise ConfigError("--focalize", args.focalize, "an integer >= 0 (samples per case)")
+    if args.baseline is None and (args.replicas or args.focalize != 1):
+        raise ConfigError("--replicas/--focalize", args.replicas or args.focalize, "given with --baseline mfp")
+    evaluate(args.models, args.data, args.out, args.backend, args.compare, args.baseline, args.replicas, args.focalize)
     return 0

@@ -24,7 +24,11 @@ def fig7(m: dict, out: Path) -> str:
         s = m["cases"][c]["step1"]
         ax.plot(s["range_km"], np.array(s["true"]) + 1, "k-", lw=1, label="true")
         ax.plot(s["range_km"], np.array(s["pred"]) + 1, "o", ms=3, mfc="none", color="tab:red", label="predicted")
-        ax.set_title(f"{c}: {m['cases'][c]['step1_accuracy_percent']:.1f} %")
+        title = f"{c}: {m['cases'][c]['step1_accuracy_percent']:.1f} %"
+        if (b := _mfp(m, c)) is not None:
+            ax.plot(b["step1"]["range_km"], np.array(b["step1"]["pred"]) + 1.1, "x", ms=3, color="tab:blue", label="MFP")
+            title += f" (MFP {b['step1_accuracy_percent']:.1f} %)"
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("range (km)")
     axes[0].set_ylabel("step-1 class")
     axes[0].set_yticks([1, 2, 3, 4])
@@ -44,7 +48,11 @@ def fig8(m: dict, out: Path) -> str:
                 continue
             ax.plot(t[key]["true"], t[key]["true"], "k-", lw=1)
             ax.plot(t[key]["true"], t[key]["pred"], "o", ms=3, mfc="none", color="tab:blue")
-            ax.set_title(f"{c}: MAE {t[f'{key}_mae_{unit}']:.2f} {unit}", fontsize=9)
+            title = f"{c}: MAE {t[f'{key}_mae_{unit}']:.2f} {unit}"
+            if (b := _mfp(m, c)) is not None:
+                ax.plot(b[key]["true"], b[key]["pred"], "x", ms=3, color="tab:orange")
+                title += f" (MFP {b[f'{key}_mae_{unit}']:.2f})"
+            ax.set_title(title, fontsize=8)
             ax.set_xlabel(f"true {key} ({unit})")
             ax.set_ylabel(f"predicted {key} ({unit})")
     return _save(fig, out, "fig8_step2.png")
@@ -75,6 +83,8 @@ def fig10(m: dict, out: Path) -> str:
     fig, axes = plt.subplots(1, 3, figsize=(11, 3), dpi=130)
     curves = [("models", m["snr"])] + ([(f"compared: {m['compare']['bundle']}", m["compare"]["snr"])]
                                        if "compare" in m else [])
+    if "baseline" in m:
+        curves.append(("MFP, exhaustive", {k: _mfp(m, f"case3-snr{k}") for k in m["snr"]}))
     for label_, snrs in curves:
         snr = sorted(snrs, key=float)
         x = [float(s) for s in snr]
@@ -85,7 +95,7 @@ def fig10(m: dict, out: Path) -> str:
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
     axes[0].set_title("case 3 with noise (Eq. 13)")
-    if "compare" in m:
+    if len(curves) > 1:
         axes[0].legend(fontsize=6)
     return _save(fig, out, "fig10_snr.png")
 
@@ -98,7 +108,10 @@ def fig13(m: dict, out: Path) -> str:
         k = m["cascade"][c]
         for ax, key in zip(axes, ("range_errors_km", "depth_errors_m")):
             e = np.sort(k[key])
-            ax.plot(e, 100 * np.arange(1, len(e) + 1) / len(e), label=c)
+            line, = ax.plot(e, 100 * np.arange(1, len(e) + 1) / len(e), label=c)
+            if (b := _mfp(m, c)) is not None:
+                e = np.sort(b[key])
+                ax.plot(e, 100 * np.arange(1, len(e) + 1) / len(e), ":", color=line.get_color(), label=f"{c}, MFP")
     axes[0].set_xlabel("range error (km)")
     axes[1].set_xlabel("depth error (m)")
     for ax in axes:
@@ -106,6 +119,11 @@ def fig13(m: dict, out: Path) -> str:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     return _save(fig, out, "fig13_errors.png")
+
+
+def _mfp(m: dict, set_name: str):
+    """The exhaustive MFP results of one evaluation set, if evaluate ran the baseline."""
+    return m.get("baseline", {}).get("exhaustive", {}).get(set_name)
 
 
 def _save(fig, out: Path, name: str) -> str:
@@ -117,3 +135,48 @@ def _save(fig, out: Path, name: str) -> str:
 
 def draw_all(m: dict, out: Path) -> list[str]:
     return [fig7(m, out), fig8(m, out), *([fig9(m, out)] if "spectrum" in m else []), fig10(m, out), fig13(m, out)]
+
+
+TRIAL_METHODS = (("cascade", "networks (cascade)", "o", "tab:red"),
+                 ("mfp_exhaustive", "MFP, exhaustive", "x", "tab:blue"),
+                 ("mfp_focalized", "MFP, focalized", "s", "tab:green"))
+
+
+def trial_figures(m: dict, truth, out: Path) -> list[str]:
+    """The synthetic sea trial: Fig. 12 (range and depth per pulse against truth) and Fig. 13."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), dpi=130, sharex=True)
+    pulse = np.arange(len(truth.range_m)) + 1
+    axes[0].plot(pulse, truth.range_m / 1e3, "k-", lw=1.2, label="truth")
+    axes[1].plot(pulse, truth.depth_m, "k-", lw=1.2, label="truth")
+    for key, label, marker, color in TRIAL_METHODS:
+        if key in m:
+            s = m[key]
+            idx = np.asarray(s["pulses"]) + 1
+            axes[0].plot(idx, s["range_km"], marker, ms=4, mfc="none", color=color,
+                         label=f"{label}: MAE {s['range_mae_km']:.2f} km")
+            axes[1].plot(idx, s["depth_m"], marker, ms=4, mfc="none", color=color,
+                         label=f"{label}: MAE {s['depth_mae_m']:.1f} m")
+    axes[0].set(ylabel="range (km)", title="synthetic sea trial (Sec. IV, Fig. 12)")
+    axes[1].set(ylabel="depth (m)", xlabel="pulse")
+    axes[1].invert_yaxis()
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    names = [_save(fig, out, "fig12_trial.png")]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), dpi=130)
+    for key, label, _, color in TRIAL_METHODS:
+        if key in m:
+            for ax, err in zip(axes, ("range_errors_km", "depth_errors_m")):
+                e = np.sort(m[key][err])
+                ax.step(e, 100 * np.arange(1, len(e) + 1) / len(e), where="post", color=color, label=label)
+    axes[0].axvline(1.5, color="gray", ls=":", lw=1)
+    axes[1].axvline(10, color="gray", ls=":", lw=1)
+    axes[0].set_xlabel("range error (km)")
+    axes[1].set_xlabel("depth error (m)")
+    for ax in axes:
+        ax.set_ylabel("pulses with smaller error (%)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    names.append(_save(fig, out, "fig13_trial.png"))
+    return names

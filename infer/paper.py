@@ -9,4 +9,11 @@ PAPER = {
     "snr_depth_mae_m": {"5": 20.0, "20": 0.13},
     "snr_step1_accuracy_percent_at_15db": 95.0,
     "prediction_s_per_sample": 0.125,  # one i7 core
+    "saga_s_per_sample": 600.0,  # focalized MFP (SAGA)
+    "sea_experiment": {  # Sec. IV, Figs. 12 and 13: 80 pulses, 3-16 km
+        "range_mae_km": {"deep_learning": 0.70, "saga_focalized_mfp": 1.54},
+        "depth_mae_m": {"deep_learning": 7.7, "saga_focalized_mfp": 8.1},
+        "fraction_range_error_below_1p5_km_percent": {"deep_learning": 88.8, "saga_focalized_mfp": 78.8},
+        "fraction_depth_error_below_10_m_percent": {"deep_learning": 83.8, "saga_focalized_mfp": 87.5},
+    },
 }

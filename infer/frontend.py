@@ -1,0 +1,169 @@
+"""Time series -> spectra (Sec. IV): the pulses of a single-hydrophone recording, each Fourier
+transformed at the localizer's frequencies.
+
+The paper's recording: 6 kHz sampling, 2-s airgun pulses (12,000 samples), 100-200 Hz every 1 Hz.
+
+Detection and segmentation. The recording is band-passed to the analysis band (4th-order
+Butterworth, zero phase: scipy.signal.sosfiltfilt), squared and averaged over blocks of ENVELOPE_S;
+the noise floor is the median block's power (pulses fill a small part of a recording, one 2-s pulse a minute in
+the paper). A pulse starts at the first block `threshold_db` above the floor; its window
+is `pulse_s` long from PRE_S before that onset, and the next pulse can start only after the window
+ends. A window running past the end of the recording is dropped (and said so).
+
+Transform. Each window of N samples is taken at the frequencies f exactly (not at FFT bins):
+P(f) = (2 / N) sum_n x[n] exp(-2 pi i f n / fs), so a tone Re(A exp(2 pi i f t)) whose frequency
+is a multiple of fs / N gives back A, and a transient inside the window gives its amplitude spectrum.
+Resolving frequencies df apart needs a window of at least 1 / df.
+
+Refused before anything is written, each with one ConfigError line: a sampling rate whose Nyquist
+frequency is not above the highest frequency, a window shorter than 1 / df, a recording shorter
+than one window, a silent one, a clipped one (CLIP_RUN consecutive samples at its extreme value, or
+integer samples at full scale), and one in which no pulse stands out of the noise.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from datagen.errors import ConfigError
+
+SAMPLE_RATE_HZ = 6000.0  # the paper's recording
+PULSE_S = 2.0  # the paper's window: 12,000 samples at 6 kHz
+ENVELOPE_S = 0.05  # envelope smoothing
+PRE_S = 0.1  # window start before the detected onset: the pulse's rise is below the threshold
+THRESHOLD_DB = 10.0  # onset: envelope this far above the noise floor
+CLIP_RUN = 3  # consecutive samples at the extreme value that mean a clipped recording
+
+
+@dataclass(frozen=True)
+class Pulses:
+    spectra: np.ndarray  # (P, F) complex128: P(f) of each pulse window
+    start_s: np.ndarray  # (P,) window start, s from the recording's first sample
+    onset_s: np.ndarray  # (P,) detected onset, s
+    fs_hz: float
+    window: int  # samples per window
+    dropped: int  # windows that ran past the end
+
+
+def read_recording(path, fs_hz: float | None = None) -> tuple[np.ndarray, float, bool]:
+    """(samples (N,) float64, sampling rate Hz, integer samples at full scale) of a .wav (its own rate;
+    --fs is refused) or a 1-D .npy (with fs_hz)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("--input", str(path), "an existing .wav or .npy file")
+    if path.suffix.lower() == ".wav":
+        from scipy.io import wavfile
+        if fs_hz is not None:
+            raise ConfigError("--fs", fs_hz, "not given for a .wav (its header says its sampling rate)")
+        try:
+            rate, x = wavfile.read(path)
+        except ValueError as e:
+            raise ConfigError("--input", str(path), f"a readable .wav ({e})") from None
+        full = np.issubdtype(x.dtype, np.integer) and x.size and np.abs(x.astype(np.int64)).max() >= np.iinfo(x.dtype).max
+        x, fs_hz = x.astype(np.float64), float(rate)
+    elif path.suffix.lower() == ".npy":
+        if fs_hz is None:
+            raise ConfigError("--fs", None, "the sampling rate in Hz of a .npy time series")
+        x, full = np.load(path, allow_pickle=False).astype(np.float64), False
+    else:
+        raise ConfigError("--input", str(path), "a .wav or .npy time series")
+    if x.ndim == 2 and 1 in x.shape:
+        x = x.ravel()
+    if x.ndim != 1:
+        raise ConfigError("--input shape", tuple(x.shape), "one channel: (N,) samples")
+    return x, float(fs_hz), bool(full)
+
+
+def check_recording(x: np.ndarray, fs_hz: float, freqs_hz, pulse_s: float, full_scale: bool = False):
+    """Refuse what cannot be localized, before any work (see the module docstring)."""
+    freqs_hz = np.asarray(freqs_hz, float)
+    if not fs_hz > 0:
+        raise ConfigError("sampling rate", fs_hz, "> 0 Hz")
+    if fs_hz / 2 <= freqs_hz.max():
+        raise ConfigError("sampling rate", fs_hz, f"> {2 * freqs_hz.max():g} Hz (Nyquist above {freqs_hz.max():g} Hz)")
+    df = np.min(np.diff(freqs_hz)) if len(freqs_hz) > 1 else freqs_hz[0]
+    if pulse_s * df < 1 - 1e-9:
+        raise ConfigError("--pulse-s", pulse_s, f">= {1 / df:g} s (frequencies {df:g} Hz apart need a window of 1/df)")
+    n = int(round(pulse_s * fs_hz))
+    if len(x) < n:
+        raise ConfigError("recording length", f"{len(x) / fs_hz:g} s", f">= one window of {pulse_s:g} s")
+    if not np.isfinite(x).all():
+        raise ConfigError("recording", "NaN or inf samples", "finite samples")
+    peak = np.abs(x).max()
+    if peak == 0 or np.ptp(x) == 0:
+        raise ConfigError("recording", "silent (constant samples)", "a recording with signal")
+    at_peak = np.abs(x) >= peak * (1 - 1e-9)
+    run = np.convolve(at_peak, np.ones(CLIP_RUN, int), "valid").max(initial=0)
+    if full_scale or run >= CLIP_RUN:
+        why = "samples at the integer full scale" if full_scale else f"{CLIP_RUN} consecutive samples at its peak"
+        raise ConfigError("recording", f"clipped ({why})", "an unclipped recording")
+
+
+def envelope(x: np.ndarray, fs_hz: float, band_hz) -> tuple[np.ndarray, int]:
+    """(band-passed power averaged over consecutive blocks of ENVELOPE_S, the block length in samples).
+    Block sums, not a running sum: a running sum's differences lose the noise floor behind a loud pulse."""
+    from scipy.signal import butter, sosfiltfilt
+    lo, hi = band_hz
+    sos = butter(4, [lo, min(hi, 0.45 * fs_hz)], btype="bandpass", fs=fs_hz, output="sos")
+    y = sosfiltfilt(sos, x)
+    w = max(1, int(round(ENVELOPE_S * fs_hz)))
+    m = len(y) // w
+    return (y[:m * w] ** 2).reshape(m, w).mean(axis=1), w
+
+
+def onsets(env: np.ndarray, block: int, window: int, threshold_db: float) -> np.ndarray:
+    """Sample index of every onset: the first block whose power is threshold_db above the median
+    block's, one onset per window."""
+    floor = np.median(env)
+    above = env > max(floor, 1e-300) * 10 ** (threshold_db / 10)
+    rising = np.flatnonzero(above & ~np.concatenate([[False], above[:-1]])) * block
+    out, free = [], 0
+    for i in rising:
+        if i >= free:
+            out.append(i)
+            free = i + window
+    return np.asarray(out, np.int64)
+
+
+def dft(windows: np.ndarray, fs_hz: float, freqs_hz) -> np.ndarray:
+    """(P, N) windows -> (P, F) P(f) = (2/N) sum_n x[n] exp(-2 pi i f n / fs)."""
+    n = windows.shape[1]
+    basis = np.exp(-2j * np.pi * np.outer(np.arange(n) / fs_hz, np.asarray(freqs_hz, float)))
+    return windows @ basis * (2.0 / n)
+
+
+def pulses(x: np.ndarray, fs_hz: float, freqs_hz, pulse_s: float = PULSE_S, threshold_db: float = THRESHOLD_DB,
+           full_scale: bool = False) -> Pulses:
+    """Detect, segment and transform every pulse of a recording."""
+    check_recording(x, fs_hz, freqs_hz, pulse_s, full_scale)
+    freqs_hz = np.asarray(freqs_hz, float)
+    n = int(round(pulse_s * fs_hz))
+    on = onsets(*envelope(x, fs_hz, (freqs_hz.min(), freqs_hz.max())), n, threshold_db)
+    start = np.maximum(on - int(round(PRE_S * fs_hz)), 0)
+    keep = start + n <= len(x)
+    if not keep.all():
+        print(f"frontend: {int((~keep).sum())} pulse(s) too close to the end for a {pulse_s:g}-s window, dropped",
+              file=sys.stderr)
+    on, start = on[keep], start[keep]
+    if not len(on):
+        raise ConfigError("recording", "no pulse found",
+                          f"pulses {threshold_db:g} dB above the noise floor in {freqs_hz.min():g}-{freqs_hz.max():g} Hz")
+    windows = np.stack([x[s:s + n] for s in start])
+    return Pulses(dft(windows, fs_hz, freqs_hz), start / fs_hz, on / fs_hz, fs_hz, n, int((~keep).sum()))
+
+
+def synthesize(freqs_hz, amplitudes, fs_hz: float, n: int) -> np.ndarray:
+    """The inverse of `dft` over one window of n samples: x[k] = sum_f Re(A(f) exp(2 pi i f k / fs))
+    for frequencies on the window's grid (multiples of fs / n); float64 (n,)."""
+    freqs_hz = np.asarray(freqs_hz, float)
+    bins = freqs_hz * n / fs_hz
+    idx = np.rint(bins).astype(int)
+    if not np.allclose(bins, idx, atol=1e-6) or idx.min() < 1 or idx.max() >= n // 2:
+        raise ConfigError("synthesis frequencies", [freqs_hz.min(), freqs_hz.max()],
+                          f"multiples of fs/n = {fs_hz / n:g} Hz strictly between 0 and Nyquist")
+    spec = np.zeros(n // 2 + 1, complex)
+    spec[idx] = np.asarray(amplitudes) * n / 2
+    return np.fft.irfft(spec, n)

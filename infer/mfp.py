@@ -1,0 +1,189 @@
+"""The matched-field baselines the paper compares with (Sec. IV): the Bartlett objective of Eq. 14 on
+piecewise-normalized magnitudes,
+
+    phi(Theta) = 1 - (sum_f p(f) q(f, Theta))^2 / (sum_f p(f)^2 sum_f q(f, Theta)^2),
+
+p and q the features (Eqs. 2-4, real and >= 0) of the measured and the replica field. phi is 0 for a
+replica proportional to the measurement, 1 for an orthogonal one.
+
+- `exhaustive`: the replica database is a dataset's training shards (every environment of its grid at
+  every stored range and depth). With unit-norm rows, Eq. 14 of every (sample, replica) pair is one
+  matrix product, 1 - (P Q^T)^2, done shard record by record; the best replica per sample is kept
+  as a running maximum, so memory stays at one record's replicas.
+- `focalize`: focalized MFP as SAGA runs it, over the ten parameters it searched (the eight
+  environment parameters of Table 2 plus source range and depth), with
+  scipy.optimize.differential_evolution driving the normal-mode engine (datagen.modes, datagen.field):
+  every candidate is one mode solve at the measurement's frequencies. `x0` may start it from the
+  exhaustive search's best replica (Space.start). Bounds (Space.bounds): the config's grid span where Table 2
+  varies a parameter; where it fixes one (basement density and attenuation), the span of that value
+  and of the config's validation and test environments; range and depth over the grid's positions.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from datagen.errors import ConfigError
+from datagen.features import N_F, features
+from datagen.grids import GRID_PARAMETERS, EnvironmentGrid
+
+ENV_FIELDS = tuple(name for _, _, name in GRID_PARAMETERS)
+#: the ten parameters SAGA searched (Sec. IV), in the order of the search vector
+PARAMETERS = ENV_FIELDS + ("range_m", "source_depth_m")
+
+
+def unit_rows(q: np.ndarray) -> np.ndarray:
+    """Rows scaled to unit 2-norm (float32); an all-zero row stays zero."""
+    q = np.asarray(q, np.float32)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    return q / np.where(n > 0, n, 1)
+
+
+def bartlett(p_feat, q_feat) -> np.ndarray:
+    """Eq. 14 between feature vectors (..., F) broadcasting against each other."""
+    return 1.0 - np.sum(unit_rows(p_feat) * unit_rows(q_feat), axis=-1) ** 2
+
+
+@dataclass
+class Matches:
+    """The best replica per sample: range (m), depth (m), grid environment index, phi (Eq. 14)."""
+
+    range_m: np.ndarray
+    depth_m: np.ndarray
+    env: np.ndarray
+    phi: np.ndarray
+    seconds: float = 0.0
+    replicas: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+def exhaustive(dataset, mags, n_f: int = N_F, progress: bool = True) -> Matches:
+    """Eq. 14 of every sample (magnitudes (N, F) at the dataset's frequencies) against every replica
+    of the dataset's training shards; the best replica of each sample."""
+    t0 = time.perf_counter()
+    p = unit_rows(features(np.asarray(mags), n_f))
+    n = len(p)
+    best = np.full(n, -1.0, np.float32)
+    r, z, env = np.zeros(n), np.zeros(n), np.full(n, -1, np.int64)
+    paths = dataset.shards()
+    seen = 0
+    for i, rel in enumerate(paths):
+        for rec in dataset.read_shard(rel):
+            q = unit_rows(features(rec.mag.reshape(-1, rec.mag.shape[-1]), n_f))
+            c = p @ q.T
+            c *= c
+            j = c.argmax(axis=1)
+            top = c[np.arange(n), j]
+            better = top > best
+            if better.any():
+                zi, ri = np.unravel_index(j[better], rec.mag.shape[:2])
+                best[better], env[better] = top[better], rec.env
+                r[better], z[better] = rec.ranges_m[ri], rec.depths_m[zi]
+            seen += len(q)
+        if progress:
+            dt = time.perf_counter() - t0
+            print(f"mfp exhaustive: shard {i + 1}/{len(paths)}, {seen:,} replicas x {n} samples, "
+                  f"{seen * n / max(dt, 1e-9):,.0f} pairs/s, ETA {dt / (i + 1) * (len(paths) - i - 1):.0f} s",
+                  file=sys.stderr, flush=True)
+    if seen == 0:
+        raise ConfigError("replicas", str(dataset.root), "a dataset with training shards (the replica database)")
+    return Matches(r, z, env, 1.0 - best.astype(np.float64), time.perf_counter() - t0, seen)
+
+
+@dataclass(frozen=True)
+class Space:
+    """What focalization searches: the grid (its axes and the shared fixed fields), the positions,
+    the frequencies, and the validation and test environments that widen the bounds of the
+    parameters the grid fixes."""
+
+    grid: EnvironmentGrid
+    envs: tuple
+    freqs_hz: np.ndarray
+    ranges_m: np.ndarray
+    depths_m: np.ndarray
+
+    @classmethod
+    def of_config(cls, config) -> "Space":
+        return cls(config.grid, (config.validation, *config.test_cases.values()), config.freqs_hz,
+                   config.ranges_m, config.source_depths_m)
+
+    @classmethod
+    def of_dataset(cls, info: dict) -> "Space":
+        """From a dataset's dataset.json (datagen.manifest.read_dataset)."""
+        from datagen.environment import Environment
+        envs = tuple(Environment.from_dict(e) for e in info["eval_environments"].values())
+        return cls(EnvironmentGrid(info["grid_axes"], info["fixed"]), envs, np.asarray(info["freqs_hz"]),
+                   np.asarray(info["ranges_m"]), np.asarray(info["source_depths_m"]))
+
+    def bounds(self) -> list[tuple[float, float]]:
+        """(lo, hi) of each of PARAMETERS (m, m/s, g/cm3, dB/wavelength)."""
+        out = []
+        for name in ENV_FIELDS:
+            axis = self.grid.axes[name]
+            vals = [float(axis[0]), float(axis[-1])] if len(axis) > 1 else [float(axis[0])] + [
+                getattr(e, name) for e in self.envs]
+            out.append((min(vals), max(vals)))
+        return out + [(float(self.ranges_m[0]), float(self.ranges_m[-1])),
+                      (float(self.depths_m[0]), float(self.depths_m[-1]))]
+
+    def start(self, matches: Matches, i: int) -> np.ndarray:
+        """The search vector of sample i's best exhaustive replica (a start for `focalize`)."""
+        params = self.grid.parameters(int(matches.env[i]))
+        return np.array([params[n] for n in ENV_FIELDS] + [matches.range_m[i], matches.depth_m[i]])
+
+
+def replica(theta, fixed: dict, freqs_hz, n_f: int = N_F) -> np.ndarray | None:
+    """Features (F,) of the field for one parameter vector (PARAMETERS order), or None where the
+    vector is no valid waveguide (a source below the water, say)."""
+    from datagen.environment import Environment
+    from datagen.field import pressure_from_modes
+    from datagen.modes import solve
+    env_params = dict(zip(ENV_FIELDS, map(float, theta[:len(ENV_FIELDS)])))
+    r, z = float(theta[-2]), float(theta[-1])
+    if not 0 < z < env_params["water_depth_m"] or r <= 0:
+        return None
+    env = Environment(**env_params, **fixed)
+    return features(pressure_from_modes(solve(env, freqs_hz), [z], [r])[0, 0], n_f)
+
+
+@dataclass(frozen=True)
+class Focalization:
+    params: dict  # PARAMETERS -> value
+    phi: float
+    evaluations: int
+    seconds: float
+
+    @property
+    def range_m(self) -> float:
+        return self.params["range_m"]
+
+    @property
+    def depth_m(self) -> float:
+        return self.params["source_depth_m"]
+
+
+def focalize(mag, space: Space, bounds=None, x0=None, seed: int = 0, popsize: int = 15, maxiter: int = 60,
+             tol: float = 0.01, n_f: int = N_F) -> Focalization:
+    """Focalized MFP of one sample (magnitudes (F,) at space.freqs_hz): minimize Eq. 14 over PARAMETERS
+    within `bounds` (default space.bounds()), starting from x0 (a PARAMETERS vector) if given."""
+    from scipy.optimize import differential_evolution
+    p = unit_rows(features(np.asarray(mag), n_f))
+    if p.shape != (len(space.freqs_hz),):
+        raise ConfigError("sample shape", p.shape, f"({len(space.freqs_hz)},): one spectrum at the search's frequencies")
+    bounds = space.bounds() if bounds is None else list(bounds)
+    fixed, freqs = space.grid.fixed, space.freqs_hz
+
+    def objective(theta):
+        q = replica(theta, fixed, freqs, n_f)
+        return 1.0 if q is None else float(bartlett(p, q))
+
+    t0 = time.perf_counter()
+    if x0 is not None:
+        x0 = np.clip(np.asarray(x0, float), [lo for lo, _ in bounds], [hi for _, hi in bounds])
+    res = differential_evolution(objective, bounds, seed=seed, popsize=popsize, maxiter=maxiter, tol=tol,
+                                 x0=x0, polish=True, init="latinhypercube")
+    return Focalization(dict(zip(PARAMETERS, map(float, res.x))), float(res.fun), int(res.nfev),
+                        time.perf_counter() - t0)

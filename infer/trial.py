@@ -1,0 +1,301 @@
+"""`python -m infer trial --models RUNS --out DIR`: a synthetic replay of the sea experiment (Sec. IV),
+whose data are not public, localized through the same front end (infer.frontend) and cascade.
+
+The experiment as the paper describes it, and what stands in where it gives no number:
+
+- one hydrophone 0.2 m above the bottom, recording at 6 kHz;
+- a towed airgun, one 2-s pulse about a minute apart: 47 pulses, 10 minutes off, 33 more (80 in
+  95 minutes), the range growing from 3 to 16 km along the track (13 km in 94 min: 2.3 m/s, the
+  paper's "about 2 m/s"); source depth within 5-8 m (here a slow sinusoid, seeded phase);
+- water depth within 68-73 m along the track: each pulse sees a range-independent waveguide (as the
+  replicas assume) whose depth drifts pulse to pulse (a reflected random walk, 0.25 m per pulse);
+- the seabed: one draw, uniform within the search bounds (infer.mfp.Space.bounds: Table 2's span),
+  so almost surely not a grid point (checked); water column as the grid's (isovelocity 1480 m/s);
+- the source spectrum varies pulse to pulse (datagen.observation.random_spectra, Sec. III D 3's family);
+- noise grows with range: the in-band SNR of each pulse (Eq. 13 in datagen.observation's reading)
+  falls linearly from --snr-near to --snr-far dB over the track. The noise is stationary white
+  Gaussian (unit variance) and each pulse is scaled to its SNR, as a steady ambient noise and a
+  pulse weakening with range would give.
+
+Each pulse is synthesized from the normal-mode field at SYNTH_S-s resolution (0.25 Hz) over 80-220 Hz
+(cosine tapers outside 95-205 Hz keep the transient short), with the bulk delay r / 1480 m/s
+removed and LEAD_S added so the pulse, dispersion included, lies inside its window; it is placed in
+the recording at its emission time plus that bulk delay. Written: DIR/trial.wav (int16, peak at half
+full scale), DIR/truth.csv, then the localization: DIR/trial.csv, DIR/metrics.json,
+DIR/fig12_trial.png (range and depth per pulse against truth, like Fig. 12), DIR/fig13_trial.png
+(error percentages, Fig. 13), DIR/README.md beside the paper's 0.70 km / 7.7 m. With --baseline mfp
+the matched-field baselines (infer.mfp) localize the same pulses: exhaustive over --data's replicas,
+focalized on --focalize of them.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from datagen.errors import ConfigError, check_range
+from datagen.features import features
+
+from . import frontend
+from .paper import PAPER
+
+PULSES, FIRST_LEG, PAUSE_S, INTERVAL_S = 80, 47, 600.0, 64.0  # 47 in 50 min, 10 min off, 33 in 35 min
+TRACK_M = (3000.0, 16000.0)
+DEPTH_M = (5.0, 8.0)
+WATER_DEPTH_M = (68.0, 73.0)
+WATER_STEP_M = 0.25  # per pulse
+SNR_DB = (20.0, 10.0)  # near, far end of the track
+SYNTH_S, LEAD_S, BULK_SPEED_M_S = 4.0, 0.5, 1480.0
+SYNTH_BAND_HZ, FLAT_BAND_HZ = (80.0, 220.0), (95.0, 205.0)
+START_S = 10.0  # first emission, s after the recording starts
+
+
+@dataclass
+class Truth:
+    emission_s: np.ndarray  # (P,)
+    range_m: np.ndarray
+    depth_m: np.ndarray
+    water_depth_m: np.ndarray
+    snr_db: np.ndarray
+    seabed: dict  # Environment field -> value
+
+
+def add_arguments(p):
+    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
+    p.add_argument("--out", required=True, help="trial directory: trial.wav, truth.csv, metrics.json, PNGs")
+    p.add_argument("--seed", type=int, default=2011, help="everything random in the trial (default 2011)")
+    p.add_argument("--pulses", type=int, default=PULSES, help=f"pulses (default {PULSES}: the paper's)")
+    p.add_argument("--interval-s", type=float, default=INTERVAL_S, help=f"s between pulses (default {INTERVAL_S:g})")
+    p.add_argument("--snr-near", type=float, default=SNR_DB[0], help=f"in-band SNR (dB, Eq. 13) at 3 km (default {SNR_DB[0]:g})")
+    p.add_argument("--snr-far", type=float, default=SNR_DB[1], help=f"in-band SNR (dB) at 16 km (default {SNR_DB[1]:g})")
+    p.add_argument("--backend", choices=("torch", "onnx"), default="torch")
+    p.add_argument("--baseline", choices=("mfp",), default=None, help="also localize with the matched-field baselines")
+    p.add_argument("--data", default=None, help="with --baseline mfp: the dataset whose training shards are the replicas")
+    p.add_argument("--focalize", type=int, default=4, metavar="N",
+                   help="with --baseline mfp: focalized MFP on N pulses spread over the track (default 4; ~30 s each)")
+
+
+def schedule(n: int, interval_s: float) -> np.ndarray:
+    """Emission times (s): the paper's two legs when there are more than FIRST_LEG pulses."""
+    i = np.arange(n)
+    return START_S + interval_s * i + PAUSE_S * (i >= FIRST_LEG)
+
+
+def draw_truth(space, n: int, interval_s: float, snr_db, rng) -> Truth:
+    from .mfp import ENV_FIELDS
+    t = schedule(n, interval_s)
+    frac = (t - t[0]) / max(t[-1] - t[0], 1e-9)
+    r = TRACK_M[0] + frac * (TRACK_M[1] - TRACK_M[0])
+    mid, amp = np.mean(DEPTH_M), np.ptp(DEPTH_M) / 2
+    z = mid + amp * np.sin(2 * np.pi * (t - t[0]) / 1800.0 + rng.uniform(0, 2 * np.pi))
+    w = np.empty(n)
+    w[0] = rng.uniform(WATER_DEPTH_M[0] + 0.5, WATER_DEPTH_M[1] - 0.5)
+    for i in range(1, n):  # a random walk reflected at the bounds
+        v = w[i - 1] + rng.normal(0, WATER_STEP_M)
+        lo, hi = WATER_DEPTH_M
+        w[i] = lo + abs(v - lo) if v < lo else hi - abs(v - hi) if v > hi else v
+    bounds = dict(zip(ENV_FIELDS, space.bounds()))
+    seabed = {k: float(rng.uniform(*bounds[k])) for k in ENV_FIELDS[1:]}
+    snr = snr_db[0] + (r - TRACK_M[0]) / np.ptp(TRACK_M) * (snr_db[1] - snr_db[0])
+    return Truth(t, r, z, w, snr, seabed)
+
+
+def synthesis_grid() -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies Hz every 1/SYNTH_S, taper): 1 inside FLAT_BAND_HZ, cosine to 0 at SYNTH_BAND_HZ."""
+    f = np.arange(SYNTH_BAND_HZ[0] * SYNTH_S, SYNTH_BAND_HZ[1] * SYNTH_S + 1) / SYNTH_S
+    edge = np.maximum(FLAT_BAND_HZ[0] - f, f - FLAT_BAND_HZ[1]) / (FLAT_BAND_HZ[0] - SYNTH_BAND_HZ[0])
+    return f, 0.5 * (1 + np.cos(np.pi * np.clip(edge, 0, 1)))
+
+
+def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_RATE_HZ):
+    """(the recording: float64 samples at fs_hz, every pulse of `truth` plus the noise; the noiseless
+    in-band spectrum |A| (P, F) at freqs_hz the front end should measure of each pulse, up to scale)."""
+    from datagen.environment import Environment
+    from datagen.field import pressure
+    from datagen.observation import random_spectra
+    f, taper = synthesis_grid()
+    n_syn, n_win = int(SYNTH_S * fs_hz), int(frontend.PULSE_S * fs_hz)
+    bulk = truth.range_m / BULK_SPEED_M_S
+    total = int((truth.emission_s[-1] + bulk[-1] + SYNTH_S + 10.0) * fs_hz)
+    x = np.zeros(total)
+    spectra = random_spectra(f, len(truth.range_m), rng)
+    on_grid = np.isin(f, np.asarray(freqs_hz, float))
+    clean = np.empty((len(truth.range_m), on_grid.sum()))
+    t0 = time.perf_counter()
+    for i in range(len(truth.range_m)):
+        env = Environment(water_depth_m=truth.water_depth_m[i], **truth.seabed, **space.grid.fixed)
+        h = pressure(env, f, [truth.depth_m[i]], [truth.range_m[i]])[0, 0].astype(np.complex128)
+        a = h * spectra[i] * taper * np.exp(2j * np.pi * f * (bulk[i] - LEAD_S))
+        # in band, the front end measures A SYNTH_S / window of a transient, and white noise of unit
+        # variance gives 4 / window per frequency: scale A to the pulse's SNR (Eq. 13)
+        band = np.abs(a[on_grid]) * n_syn / n_win
+        clean[i] = band
+        a *= np.sqrt(10 ** (truth.snr_db[i] / 10) * on_grid.sum() * 4 / n_win / np.sum(band ** 2))
+        start = int(round((truth.emission_s[i] + bulk[i]) * fs_hz))
+        x[start:start + n_syn] += frontend.synthesize(f, a, fs_hz, n_syn)
+        if (i + 1) % 10 == 0 or i + 1 == len(truth.range_m):
+            dt = time.perf_counter() - t0
+            print(f"trial: {i + 1}/{len(truth.range_m)} pulses, {(i + 1) / dt:.1f} pulses/s, "
+                  f"ETA {dt / (i + 1) * (len(truth.range_m) - i - 1):.0f} s", file=sys.stderr, flush=True)
+    return x + rng.standard_normal(total), clean
+
+
+def write_wav(path: Path, x: np.ndarray, fs_hz: float):
+    from scipy.io import wavfile
+    from datagen.atomic import atomic_path
+    pcm = np.round(x / np.abs(x).max() * 0.5 * np.iinfo(np.int16).max).astype(np.int16)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        wavfile.write(f, int(fs_hz), pcm)
+
+
+def match(onset_s: np.ndarray, truth: Truth) -> np.ndarray:
+    """Index of the true pulse of each detected onset (-1: none within 1 s of a first arrival,
+    emission + bulk delay + LEAD_S)."""
+    expected = truth.emission_s + truth.range_m / BULK_SPEED_M_S + LEAD_S
+    j = np.abs(onset_s[:, None] - expected[None, :]).argmin(axis=1)
+    return np.where(np.abs(onset_s - expected[j]) <= 1.0, j, -1)
+
+
+def scores(range_km, depth_m, truth: Truth, idx) -> dict:
+    re = np.abs(np.asarray(range_km) - truth.range_m[idx] / 1e3)
+    de = np.abs(np.asarray(depth_m) - truth.depth_m[idx])
+    return {"range_mae_km": float(re.mean()), "depth_mae_m": float(de.mean()),
+            "range_below_1p5_km_percent": float(100 * np.mean(re < 1.5)),
+            "depth_below_10_m_percent": float(100 * np.mean(de < 10)),
+            "range_km": np.round(range_km, 4).tolist(), "depth_m": np.round(depth_m, 3).tolist(),
+            "range_errors_km": re.tolist(), "depth_errors_m": de.tolist(), "pulses": np.asarray(idx).tolist()}
+
+
+def check_args(args):
+    check_range("--pulses", args.pulses, 1, 10_000, unit="pulses")
+    check_range("--interval-s", args.interval_s, 2 * frontend.PULSE_S + SYNTH_S, 3600, unit="s (pulses must not overlap)")
+    for name in ("snr_near", "snr_far"):
+        check_range(f"--{name.replace('_', '-')}", getattr(args, name), -20, 80, unit="dB")
+    if args.baseline and not args.data:
+        raise ConfigError("--data", None, "a dataset (its training shards are the replicas) for --baseline mfp")
+    check_range("--focalize", args.focalize, 0, args.pulses, unit="pulses")
+
+
+def run(args) -> int:
+    from datagen.grids import load_config
+    from .localizer import Localizer
+    from .mfp import Space
+    check_args(args)
+    loc = Localizer(args.models, args.backend)
+    ds = None
+    if args.baseline:
+        from datagen.reader import Dataset
+        ds = Dataset(args.data)
+        if not np.allclose(ds.freqs_hz, loc.freqs_hz):
+            raise ConfigError("--data", args.data, "a dataset of the bundle's frequencies")
+    space = Space.of_dataset(ds.info) if ds else Space.of_config(load_config("paper"))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(args.seed)
+    truth = draw_truth(space, args.pulses, args.interval_s, (args.snr_near, args.snr_far), rng)
+    try:
+        space.grid.index_of(truth.seabed | {"water_depth_m": float(space.grid.axes["water_depth_m"][0])})
+        raise RuntimeError("the trial's seabed fell on a grid point; draw another seed")
+    except ConfigError:
+        pass  # off the grid, as intended
+    x, clean = simulate(space, truth, loc.freqs_hz, rng)
+    write_wav(out / "trial.wav", x, frontend.SAMPLE_RATE_HZ)
+    write_truth(out / "truth.csv", truth)
+    print(f"trial: {out / 'trial.wav'} ({len(x) / frontend.SAMPLE_RATE_HZ / 60:.1f} min at "
+          f"{frontend.SAMPLE_RATE_HZ:g} Hz), {out / 'truth.csv'}", file=sys.stderr)
+    m = localize_trial(out / "trial.wav", loc, truth, clean, ds, space, args.focalize)
+    m.update(seed=args.seed, seabed=truth.seabed, water_depth_m=[float(truth.water_depth_m.min()), float(truth.water_depth_m.max())],
+             snr_db=[args.snr_near, args.snr_far], paper=PAPER["sea_experiment"], bundle=str(args.models))
+    from .figures import trial_figures
+    m["figures"] = trial_figures(m, truth, out)
+    (out / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
+    (out / "README.md").write_text(trial_markdown(m))
+    print(f"trial: {out / 'metrics.json'}, {out / 'README.md'}, {', '.join(m['figures'])}", file=sys.stderr)
+    return 0
+
+
+def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: int) -> dict:
+    """Front end + cascade (+ baselines) on the written recording, scored against truth. `frontend_phi`:
+    Eq. 14 between each measured pulse and its noiseless spectrum (clean), what the front end and the
+    noise leave of the match before any model sees it."""
+    from .mfp import bartlett
+    x, fs, full = frontend.read_recording(wav)
+    pulses = frontend.pulses(x, fs, loc.freqs_hz, full_scale=full)
+    idx = match(pulses.onset_s, truth)
+    keep = idx >= 0
+    t0 = time.perf_counter()
+    est = loc.localize(pulses.spectra[keep])
+    cascade_s = time.perf_counter() - t0
+    phi = bartlett(features(np.abs(pulses.spectra[keep]), loc.n_f), features(clean[idx[keep]], loc.n_f))
+    m = {"pulses": len(truth.range_m), "detected": int(keep.sum()), "false_detections": int((~keep).sum()),
+         "frontend_phi": {"median": float(np.median(phi)), "max": float(phi.max()), "per_pulse": phi.round(5).tolist()},
+         "cascade": {**scores(est.range_km, est.depth_m, truth, idx[keep]), "seconds_per_pulse": cascade_s / keep.sum()}}
+    if ds is not None:
+        from .mfp import exhaustive, focalize
+        mags = np.abs(pulses.spectra[keep])
+        ex = exhaustive(ds, mags, loc.n_f)
+        m["mfp_exhaustive"] = {**scores(ex.range_m / 1e3, ex.depth_m, truth, idx[keep]),
+                               "seconds_per_pulse": ex.seconds / len(mags), "replicas": ex.replicas}
+        pick = np.unique(np.linspace(0, len(mags) - 1, focalize_n).round().astype(int)) if focalize_n else []
+        if len(pick):
+            fo = [focalize(mags[i], space, x0=space.start(ex, i), seed=i) for i in pick]
+            m["mfp_focalized"] = {**scores(np.array([f.range_m for f in fo]) / 1e3, np.array([f.depth_m for f in fo]),
+                                           truth, idx[keep][pick]),
+                                  "seconds_per_pulse": float(np.mean([f.seconds for f in fo])),
+                                  "evaluations": [f.evaluations for f in fo], "phi": [f.phi for f in fo]}
+    write_estimates(wav.parent / "trial.csv", m, truth)
+    return m
+
+
+def write_truth(path: Path, truth: Truth):
+    from datagen.atomic import atomic_path
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["pulse", "emission_s", "range_km", "depth_m", "water_depth_m", "snr_db"])
+        for i in range(len(truth.range_m)):
+            w.writerow([i, round(truth.emission_s[i], 3), round(truth.range_m[i] / 1e3, 4), round(truth.depth_m[i], 3),
+                        round(truth.water_depth_m[i], 3), round(truth.snr_db[i], 2)])
+
+
+def write_estimates(path: Path, m: dict, truth: Truth):
+    from datagen.atomic import atomic_path
+    methods = [k for k in ("cascade", "mfp_exhaustive", "mfp_focalized") if k in m]
+    by = {k: dict(zip(m[k]["pulses"], zip(m[k]["range_km"], m[k]["depth_m"]))) for k in methods}
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["pulse", "true_range_km", "true_depth_m"] + [f"{k}_{q}" for k in methods for q in ("range_km", "depth_m")])
+        for i in m["cascade"]["pulses"]:
+            w.writerow([i, round(truth.range_m[i] / 1e3, 4), round(truth.depth_m[i], 3)]
+                       + [v for k in methods for v in by[k].get(i, ("", ""))])
+
+
+def trial_markdown(m: dict) -> str:
+    p = m["paper"]
+    rows = [("networks (cascade)", "cascade", "deep_learning"), ("MFP, exhaustive over the replicas", "mfp_exhaustive", None),
+            ("MFP, focalized", "mfp_focalized", "saga_focalized_mfp")]
+    lines = ["# Synthetic sea trial (Sec. IV)", "",
+             f"{m['detected']} of {m['pulses']} pulses detected ({m['false_detections']} false detections); seed {m['seed']}; "
+             f"seabed off the grid: " + ", ".join(f"{k} {v:.4g}" for k, v in m["seabed"].items()) + "; "
+             f"water depth {m['water_depth_m'][0]:.1f}-{m['water_depth_m'][1]:.1f} m; in-band SNR {m['snr_db'][0]:g} to "
+             f"{m['snr_db'][1]:g} dB over 3-16 km. Eq. 14 between each measured pulse and its noiseless spectrum "
+             f"(front end and noise alone): median {m['frontend_phi']['median']:.3f}, worst {m['frontend_phi']['max']:.3f}.", "",
+             "| method | pulses | range MAE km (paper) | depth MAE m (paper) | range error < 1.5 km % (paper) | "
+             "depth error < 10 m % (paper) | s per pulse |", "|---|---|---|---|---|---|---|"]
+    for label, key, pk in rows:
+        if key not in m:
+            continue
+        s = m[key]
+        ref = (lambda d: f" ({d[pk]:g})" if pk else "")
+        lines.append(f"| {label} | {len(s['pulses'])} | {s['range_mae_km']:.2f}{ref(p['range_mae_km'])} | "
+                     f"{s['depth_mae_m']:.1f}{ref(p['depth_mae_m'])} | {s['range_below_1p5_km_percent']:.1f}"
+                     f"{ref(p['fraction_range_error_below_1p5_km_percent'])} | {s['depth_below_10_m_percent']:.1f}"
+                     f"{ref(p['fraction_depth_error_below_10_m_percent'])} | {s['seconds_per_pulse']:.3g} |")
+    lines += ["", "The paper's numbers are from the real Yellow Sea recording with its full-size models and SAGA; these are "
+              "from a simulated recording (infer/trial.py says what stands in for what) and this bundle's models.", "",
+              *[f"![{f}]({f})" for f in m.get("figures", [])], ""]
+    return "\n".join(lines)

@@ -1,0 +1,91 @@
+"""The matched-field baselines (infer.mfp): Eq. 14, the exhaustive search over the replica shards,
+focalization with differential evolution, and `infer evaluate --baseline mfp`."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from datagen.features import features
+from infer.mfp import PARAMETERS, Space, bartlett, exhaustive, focalize
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_bartlett_is_eq_14():
+    rng = np.random.default_rng(0)
+    p, q = rng.uniform(0, 1, 101), rng.uniform(0, 1, 101)
+    direct = 1 - np.sum(p * q) ** 2 / (np.sum(p ** 2) * np.sum(q ** 2))
+    assert bartlett(p, q) == pytest.approx(direct, rel=1e-5)
+    assert bartlett(p, 3 * p) == pytest.approx(0, abs=1e-6)
+    e = np.eye(4)
+    assert bartlett(e[0], e[1]) == pytest.approx(1)
+    assert bartlett(np.stack([p, q]), p).shape == (2,)
+
+
+def test_exhaustive_finds_the_exact_replica(tiny_dataset):
+    from datagen.reader import Dataset
+    ds = Dataset(tiny_dataset[0])
+    picks = []  # (magnitudes, env, range m, depth m) of stored replicas from three shards
+    for rel in ds.shards()[::5][:3]:
+        rec = next(iter(ds.read_shard(rel)))
+        zi, ri = len(rec.depths_m) // 3, len(rec.ranges_m) - 2
+        picks.append((rec.mag[zi, ri].astype(np.float32), rec.env, rec.ranges_m[ri], rec.depths_m[zi]))
+    found = exhaustive(ds, np.stack([p[0] for p in picks]), progress=False)
+    assert found.replicas == sum(r["samples"] for r in ds.shard_rows())
+    assert found.env.tolist() == [p[1] for p in picks]
+    np.testing.assert_array_equal(found.range_m, [p[2] for p in picks])
+    np.testing.assert_array_equal(found.depth_m, [p[3] for p in picks])
+    assert np.all(found.phi < 1e-5)
+
+
+def test_focalization_recovers_a_known_environment_and_position():
+    from datagen.field import pressure
+    from datagen.grids import load_config
+    config = load_config("tiny")
+    space = Space.of_config(config)
+    env = config.test_cases["case3"]  # off the grid
+    truth = np.array([getattr(env, n) for n in PARAMETERS[:8]] + [8000.0, 12.0])
+    mag = np.abs(pressure(env, config.freqs_hz, [12.0], [8000.0])[0, 0])
+    # the search box: 5 % of each parameter's full span around the truth, the truth not at its centre
+    full = np.array(space.bounds())
+    half = 0.05 * (full[:, 1] - full[:, 0])
+    box = np.stack([truth - 0.7 * half, truth + 1.3 * half], axis=1)
+    f = focalize(mag, space, bounds=box, seed=3, popsize=10, maxiter=30)
+    assert f.phi < 0.01
+    assert abs(f.range_m - 8000.0) <= 200 and abs(f.depth_m - 12.0) <= 2.0
+    assert abs(f.params["water_depth_m"] - env.water_depth_m) <= 0.5
+    assert f.evaluations > 10 * 10  # the engine really ran: more than one population
+    # the objective it reports is Eq. 14 of the field at the parameters it returns
+    from infer.mfp import replica
+    q = replica(np.array([f.params[n] for n in PARAMETERS]), space.grid.fixed, config.freqs_hz)
+    assert float(bartlett(features(mag), q)) == pytest.approx(f.phi, abs=1e-6)
+
+
+def test_evaluate_puts_the_baseline_beside_the_networks(tiny_bundle, tiny_dataset, tmp_path):
+    out = tmp_path / "report"
+    r = subprocess.run([sys.executable, "-m", "infer", "evaluate", "--models", str(tiny_bundle), "--data",
+                        str(tiny_dataset[0]), "--out", str(out), "--baseline", "mfp", "--focalize", "0"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((out / "metrics.json").read_text())
+    b = m["baseline"]["exhaustive"]
+    assert set(b) >= {"case1", "case2", "case3", "case4", "case3-spectrum", "case3-snr5", "case3-snr20"}
+    assert b["replicas"] == 16 * 30 * 191 and b["seconds_per_sample"] > 0
+    for name in ("case1", "case3-snr20"):
+        t = b[name]
+        assert 0 <= t["step1_accuracy_percent"] <= 100 and len(t["step1"]["pred"]) == 96
+        assert t["range_mae_km"] >= 0 and t["depth_mae_m"] >= 0
+    text = (out / "README.md").read_text()
+    assert "Matched-field baselines" in text and "| case3-snr5 |" in text
+    assert (out / "fig10_snr.png").stat().st_size > 20_000
+
+
+def test_baseline_options_need_the_baseline(tiny_bundle, tiny_dataset, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "infer", "evaluate", "--models", str(tiny_bundle), "--data",
+                        str(tiny_dataset[0]), "--out", str(tmp_path / "r"), "--focalize", "3"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and r.stderr.strip().startswith("error: --replicas/--focalize")
+    assert not (tmp_path / "r").exists()

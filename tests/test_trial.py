@@ -1,0 +1,67 @@
+"""The synthetic sea trial (infer.trial): reproducible from its seed, physically what it says, refused
+when asked for the impossible."""
+import json
+
+import numpy as np
+import pytest
+
+from infer import trial
+
+
+def run_trial(bundle, out, *extra, capsys=None):
+    from infer.cli import main
+    return main(["trial", "--models", str(bundle), "--out", str(out), "--pulses", "5", "--interval-s", "12", *extra])
+
+
+def test_the_trial_is_reproducible_from_its_seed(tiny_bundle, tmp_path):
+    assert run_trial(tiny_bundle, tmp_path / "a", "--seed", "7") == 0
+    assert run_trial(tiny_bundle, tmp_path / "b", "--seed", "7") == 0
+    assert run_trial(tiny_bundle, tmp_path / "c", "--seed", "8") == 0
+    a, b, c = ((tmp_path / d / "trial.wav").read_bytes() for d in "abc")
+    assert a == b and a != c
+    assert (tmp_path / "a" / "truth.csv").read_text() == (tmp_path / "b" / "truth.csv").read_text()
+    ma, mb = (json.loads((tmp_path / d / "metrics.json").read_text()) for d in "ab")
+    assert ma["cascade"]["range_km"] == mb["cascade"]["range_km"] and ma["seabed"] == mb["seabed"]
+
+
+def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
+    out = tmp_path / "t"
+    assert run_trial(tiny_bundle, out) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["pulses"] == 5 and m["detected"] == 5 and m["false_detections"] == 0
+    rows = np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(rows["range_km"][[0, -1]], [3.0, 16.0])
+    assert np.all((rows["depth_m"] >= 5) & (rows["depth_m"] <= 8))
+    assert np.all((rows["water_depth_m"] >= 68) & (rows["water_depth_m"] <= 73))
+    assert rows["snr_db"][0] > rows["snr_db"][-1]  # noise grows with range
+    # the seabed is off the grid: no training environment has it
+    from datagen.grids import load_config
+    axes = load_config("paper").grid.axes
+    assert all(not np.isclose(axes[k], v).any() for k, v in m["seabed"].items() if len(axes[k]) > 1)
+    # the front end measures what was sent, up to the noise: Eq. 14 against the noiseless spectrum
+    assert m["frontend_phi"]["median"] < 0.05
+    from scipy.io import wavfile
+    fs, pcm = wavfile.read(out / "trial.wav")
+    assert fs == 6000 and pcm.dtype == np.int16 and np.abs(pcm).max() < 32767
+    for f in ("fig12_trial.png", "fig13_trial.png"):
+        assert (out / f).stat().st_size > 20_000
+    text = (out / "README.md").read_text()
+    assert "(0.7)" in text and "(7.7)" in text
+
+
+def test_the_trial_runs_the_baseline_on_the_same_pulses(tiny_bundle, tiny_dataset, tmp_path):
+    out = tmp_path / "t"
+    assert run_trial(tiny_bundle, out, "--baseline", "mfp", "--data", str(tiny_dataset[0]), "--focalize", "0") == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["mfp_exhaustive"]["pulses"] == m["cascade"]["pulses"]
+    assert m["mfp_exhaustive"]["replicas"] == 16 * 30 * 191
+    assert "MFP, exhaustive" in (out / "README.md").read_text()
+
+
+@pytest.mark.parametrize("extra, field", [(["--interval-s", "3"], "--interval-s"), (["--baseline", "mfp"], "--data"),
+                                          (["--pulses", "0"], "--pulses"), (["--snr-far", "200"], "--snr-far")])
+def test_bad_trial_arguments_exit_2_before_any_work(extra, field, tiny_bundle, tmp_path, capsys):
+    out = tmp_path / "t"
+    assert run_trial(tiny_bundle, out, *extra) == 2
+    assert capsys.readouterr().err.strip().startswith(f"error: {field}")
+    assert not out.exists()
