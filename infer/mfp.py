@@ -63,33 +63,49 @@ class Matches:
 def exhaustive(dataset, mags, n_f: int = N_F, progress: bool = True) -> Matches:
     """Eq. 14 of every sample (magnitudes (N, F) at the dataset's frequencies) against every replica
     of the dataset's training shards; the best replica of each sample."""
+    paths = dataset.shards()
+
+    def replicas():
+        for i, rel in enumerate(paths):
+            for rec in dataset.read_shard(rel):
+                yield rec.mag, rec.ranges_m, rec.depths_m, rec.env
+            yield i + 1, len(paths)  # a shard done: a progress mark
+
+    found = best_matches(mags, replicas(), n_f, progress)
+    if found.replicas == 0:
+        raise ConfigError("replicas", str(dataset.root), "a dataset with training shards (the replica database)")
+    return found
+
+
+def best_matches(mags, replicas, n_f: int = N_F, progress: bool = True) -> Matches:
+    """The best of `replicas` for each sample: an iterable of (magnitudes (Z, R, F), ranges_m (R,),
+    depths_m (Z,), environment index) blocks, with (done, total) progress marks between them."""
     t0 = time.perf_counter()
     p = unit_rows(features(np.asarray(mags), n_f))
     n = len(p)
     best = np.full(n, -1.0, np.float32)
     r, z, env = np.zeros(n), np.zeros(n), np.full(n, -1, np.int64)
-    paths = dataset.shards()
     seen = 0
-    for i, rel in enumerate(paths):
-        for rec in dataset.read_shard(rel):
-            q = unit_rows(features(rec.mag.reshape(-1, rec.mag.shape[-1]), n_f))
-            c = p @ q.T
-            c *= c
-            j = c.argmax(axis=1)
-            top = c[np.arange(n), j]
-            better = top > best
-            if better.any():
-                zi, ri = np.unravel_index(j[better], rec.mag.shape[:2])
-                best[better], env[better] = top[better], rec.env
-                r[better], z[better] = rec.ranges_m[ri], rec.depths_m[zi]
-            seen += len(q)
-        if progress:
-            dt = time.perf_counter() - t0
-            print(f"mfp exhaustive: shard {i + 1}/{len(paths)}, {seen:,} replicas x {n} samples, "
-                  f"{seen * n / max(dt, 1e-9):,.0f} pairs/s, ETA {dt / (i + 1) * (len(paths) - i - 1):.0f} s",
-                  file=sys.stderr, flush=True)
-    if seen == 0:
-        raise ConfigError("replicas", str(dataset.root), "a dataset with training shards (the replica database)")
+    for block in replicas:
+        if len(block) == 2:
+            if progress:
+                (done, total), dt = block, time.perf_counter() - t0
+                print(f"mfp exhaustive: {done}/{total}, {seen:,} replicas x {n} samples, "
+                      f"{seen * n / max(dt, 1e-9):,.0f} pairs/s, ETA {dt / done * (total - done):.0f} s",
+                      file=sys.stderr, flush=True)
+            continue
+        mag, ranges_m, depths_m, e = block
+        q = unit_rows(features(mag.reshape(-1, mag.shape[-1]), n_f))
+        c = p @ q.T
+        c *= c
+        j = c.argmax(axis=1)
+        top = c[np.arange(n), j]
+        better = top > best
+        if better.any():
+            zi, ri = np.unravel_index(j[better], mag.shape[:2])
+            best[better], env[better] = top[better], e
+            r[better], z[better] = ranges_m[ri], depths_m[zi]
+        seen += len(q)
     return Matches(r, z, env, 1.0 - best.astype(np.float64), time.perf_counter() - t0, seen)
 
 

@@ -53,6 +53,7 @@ SNR_DB = (20.0, 10.0)  # near, far end of the track
 SYNTH_S, LEAD_S, BULK_SPEED_M_S = 4.0, 0.5, 1480.0
 SYNTH_BAND_HZ, FLAT_BAND_HZ = (80.0, 220.0), (95.0, 205.0)
 START_S = 10.0  # first emission, s after the recording starts
+SEED = 2011  # the experiment's year
 
 
 @dataclass
@@ -68,7 +69,7 @@ class Truth:
 def add_arguments(p):
     p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
     p.add_argument("--out", required=True, help="trial directory: trial.wav, truth.csv, metrics.json, PNGs")
-    p.add_argument("--seed", type=int, default=2011, help="everything random in the trial (default 2011)")
+    p.add_argument("--seed", type=int, default=SEED, help=f"everything random in the trial (default {SEED})")
     p.add_argument("--pulses", type=int, default=PULSES, help=f"pulses (default {PULSES}: the paper's)")
     p.add_argument("--interval-s", type=float, default=INTERVAL_S, help=f"s between pulses (default {INTERVAL_S:g})")
     p.add_argument("--snr-near", type=float, default=SNR_DB[0], help=f"in-band SNR (dB, Eq. 13) at 3 km (default {SNR_DB[0]:g})")

@@ -3,7 +3,10 @@
     OUT/data/    the dataset: the grid's shards and evaluation sets through Ray (datagen generate), verified
     OUT/runs/    the nine models trained on it (train all) and their bundle, OUT/runs/models.json,
                  calibrated on the validation set (infer calibrate)
-    OUT/report/  the paper's evaluations (infer evaluate): metrics.json, README.md, the figures
+    OUT/report/  the paper's evaluations (infer evaluate): metrics.json, README.md, the figures, with the
+                 exhaustive matched-field baseline beside the networks (--baseline mfp)
+    OUT/trial/   the synthetic sea trial (infer trial): trial.wav through the front end, the cascade and
+                 the MFP baselines (exhaustive; focalized on --focalize pulses), Figs. 12 and 13
 
 then prints the models, where the report is, and the plan of the paper's grid. Every config is checked before any work;
 rerunning resumes every stage (intact shards and finished models are kept). `make run` runs this.
@@ -22,6 +25,8 @@ def add_arguments(p):
     p.add_argument("--plan", default="paper", help="grid to plan at the end (default: configs/paper.yaml)")
     p.add_argument("--address", default=None, help="Ray cluster to join (default: RAY_ADDRESS, else a local Ray)")
     p.add_argument("--max-steps", type=int, default=None, help="cap every model's steps (default: the config's)")
+    p.add_argument("--focalize", type=int, default=1, metavar="N",
+                   help="sea trial: focalized MFP on N pulses (default 1; about a minute each here)")
 
 
 def run(args) -> int:
@@ -37,6 +42,8 @@ def run(args) -> int:
     load_train_config(args.train_config)
     if args.max_steps is not None and args.max_steps < 1:
         raise ConfigError("--max-steps", args.max_steps, "an integer >= 1")
+    if args.focalize < 0:
+        raise ConfigError("--focalize", args.focalize, "an integer >= 0 (pulses)")
     out = Path(args.out)
     data, runs = out / "data", out / "runs"
     generate(config, data, address=args.address)
@@ -51,14 +58,18 @@ def run(args) -> int:
                                             max_steps=args.max_steps, audit=None, **trainer))
     if code:
         return code
-    from infer import calibrate
+    from infer import calibrate, trial
     from infer.evaluate import evaluate
     from train import summary
     calibrate.run(argparse.Namespace(models=str(runs), data=str(data)))
-    evaluate(runs, data, out / "report")
+    evaluate(runs, data, out / "report", baseline="mfp", focalize_n=0)
+    trial.run(argparse.Namespace(models=str(runs), out=str(out / "trial"), seed=trial.SEED, pulses=trial.PULSES,
+                                 interval_s=trial.INTERVAL_S, snr_near=trial.SNR_DB[0], snr_far=trial.SNR_DB[1],
+                                 backend="torch", baseline="mfp", data=str(data), focalize=args.focalize))
     summary.run(argparse.Namespace(config=args.train_config, data=str(data), grid=args.grid))
     print(f"\nmodels: {runs / 'models.json'}; loss curves (Fig. 6): {runs}/<model>/loss.png")
     print(f"report: {out / 'report' / 'README.md'} (metrics.json, fig7_step1.png, fig8_step2.png, fig9_spectrum.png, "
-          f"fig10_snr.png, fig13_errors.png)\n")
+          f"fig10_snr.png, fig13_errors.png)")
+    print(f"sea trial: {out / 'trial' / 'README.md'} (trial.wav, fig12_trial.png, fig13_trial.png)\n")
     print(report(make_plan(paper)))
     return 0

@@ -16,7 +16,7 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     (tmp_path / "home").mkdir()
     env = ray_env(tmp_path / "home", RAY_AUTH_MODE="disabled")
     out = tmp_path / "tiny"
-    cmd = [sys.executable, "-m", "oceanloc", "run", "--out", str(out), "--max-steps", "3"]
+    cmd = [sys.executable, "-m", "oceanloc", "run", "--out", str(out), "--max-steps", "3", "--focalize", "0"]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     assert "generate: done, 38 shards (0 reused)" in r.stderr
@@ -27,6 +27,9 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     assert all("temperature" in m for m in models.values())
     report = json.loads((out / "report" / "metrics.json").read_text())
     assert set(report["cases"]) == {"case1", "case2", "case3", "case4"} and (out / "report" / "fig7_step1.png").is_file()
+    assert "exhaustive" in report["baseline"] and (out / "trial" / "fig12_trial.png").is_file()
+    trial = json.loads((out / "trial" / "metrics.json").read_text())
+    assert trial["pulses"] == 80 and trial["detected"] >= 78 and "mfp_exhaustive" in trial
     assert verify(out / "data") == []
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)
     assert again.returncode == 0 and "generate: done, 38 shards (38 reused)" in again.stderr
