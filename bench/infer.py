@@ -1,11 +1,12 @@
-"""Inference speed of the two-step cascade (infer.localizer.Localizer) on ONE core: torch, onnxruntime, bf16.
+"""Inference speed of the two-step cascade (infer.localizer.Localizer) on ONE core: torch, onnxruntime, bf16, int8.
 
 The cascade at full size: the nine models of configs/paper.yaml (Table 3), each the Table 1
 ResNet50-1D (train/resnet1d.py: layers 3, 4, 6, 3, width 64, strides 2, 1, 2, 2, 2). Speed does not
 depend on trained weights, so the bundle is synthetic: every model a randomly initialised
 train.module.Classifier, saved as a checkpoint that Classifier.load_from_checkpoint reads (checked:
 the loaded weights equal the saved ones), models.json entries as train.fit.bundle_entry writes
-them, and ONNX files from infer.export.export (which checks onnxruntime against torch). One change
+them, ONNX files from infer.export.export (which checks onnxruntime against torch) and their int8
+versions from infer.export.quantize, calibrated on features of random spectra. One change
 to the random weights, on by default (--no-balance turns it off): the fc bias of ResNet50-1 is
 shifted so random spectra spread over the four step-1 intervals as ranges uniform on 1-20 km do
 (4:5:5:5); a random network sends every sample to one interval, which would leave three of the
@@ -22,12 +23,16 @@ Localizer's onnxruntime sessions run intra_op_num_threads=1.
         per arm at the first size only; the arms alternate call by call.
     (c) bf16: the torch arm under torch.autocast("cpu", dtype=torch.bfloat16) (weights stay fp32).
         Speed only: with random weights nothing here says how accurate bf16 is.
+    (d) int8: Localizer(backend="onnx-int8"), static int8 QDQ models on onnxruntime. Speed only here
+        too; its accuracy against fp32, measured on the trained mini bundle (out/mini: infer export
+        --quantize int8, infer evaluate --backend onnx-int8 beside the torch report), is copied into
+        the JSON as int8_accuracy_mini where those files exist.
     Per model: milliseconds of the features (Eqs. 2-4), ResNet50-1 and one step-2 range and depth
     model (ResNet50-2-2-R, -D) on a batch of 1 and of the first --batches size, per arm.
 
 Goals: <= 10 ms per sample (the paper: 125 ms on one i7 core) and >= 1,000 samples/s per core.
 
-    python bench/infer.py                  # ~4-5 minutes on 2 cores; writes bench/results/infer.json
+    python bench/infer.py                  # ~6-8 minutes on 2 cores; writes bench/results/infer.json
     python bench/infer.py --quick          # few calls, batch 256 only, prints only
     python bench/infer.py --bundle DIR     # build the synthetic bundle in DIR (kept) or reuse it
 """
@@ -66,6 +71,16 @@ GOAL_MS, GOAL_RATE = 10.0, 1000.0
 STEP2 = ("ResNet50-2-2-R", "ResNet50-2-2-D")  # the per-model breakdown's step-2 pair
 BF16_NOTE = ("speed only: the weights are random, so this benchmark says nothing about the accuracy of bf16 "
              "autocast; measure that on a trained bundle (infer evaluate) before using it")
+INT8_NOTE = ("speed only: the weights are random and the int8 activation ranges are calibrated on features of random "
+             "spectra, so the onnx_int8 arm says nothing of int8 accuracy; that is int8_accuracy_mini, measured on the "
+             "trained mini bundle")
+CALIBRATION_SAMPLES = 512  # random spectra whose features calibrate the synthetic bundle's int8 models
+MINI = ROOT / "out" / "mini"
+MINI_INT8 = {"fp32_metrics": MINI / "report" / "metrics.json", "int8_metrics": MINI / "report-int8" / "metrics.json",
+             "int8_check": MINI / "runs" / "onnx-int8" / "check.json"}
+MINI_INT8_MAKE = ["python -m infer export --models out/mini/runs --format onnx --quantize int8 --data out/mini/data",
+                  "python -m infer evaluate --models out/mini/runs --data out/mini/data --out out/mini/report-int8 "
+                  "--backend onnx-int8"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -88,8 +103,9 @@ def balance_bias(z: np.ndarray, target: np.ndarray, iters: int = 1000) -> np.nda
 
 
 def build_bundle(out: Path, models, balance: bool, freqs_hz: np.ndarray) -> dict:
-    """The nine models of configs/paper.yaml, random weights, as a bundle in `out` with its ONNX files."""
-    from infer.export import export
+    """The nine models of configs/paper.yaml, random weights, as a bundle in `out` with its ONNX files
+    (fp32 and int8)."""
+    from infer.export import export, quantize
     from train.bundle import read_bundle, write_entry
     from train.module import Classifier
     import lightning
@@ -130,6 +146,13 @@ def build_bundle(out: Path, models, balance: bool, freqs_hz: np.ndarray) -> dict
     t0 = time.perf_counter()
     export(out)
     facts["export_s"] = round(time.perf_counter() - t0, 1)
+    t0 = time.perf_counter()
+    x = features(spectra(np.random.default_rng(SEED + 2), CALIBRATION_SAMPLES, len(freqs_hz)), N_F)
+    quantize(out, {spec.name: (x, None) for spec in models},
+             f"features of {CALIBRATION_SAMPLES} random spectra (bench/infer.py; random weights)")
+    facts["quantize_s"] = round(time.perf_counter() - t0, 1)
+    check = json.loads((out / "onnx-int8" / "check.json").read_text())["models"]
+    facts["int8_same_argmax_as_fp32_on_calibration"] = {n: c["same_argmax"] for n, c in check.items()}
     facts["models"] = {n: {"n_classes": e["n_classes"], "parameters": e["parameters"]}
                        for n, e in read_bundle(out).items()}
     return facts
@@ -211,12 +234,17 @@ def throughput(arms: dict, x: np.ndarray, repeats: int, warmup: bool) -> dict:
     ref = routes["torch"]
     out["_routing"] = np.bincount(ref.interval.ravel(), minlength=4).tolist()
     if "onnx" in routes:  # sanity: the two fp32 backends give the same estimates
-        o = routes["onnx"]
-        out["_torch_onnx_same"] = {
-            "interval": round(float((o.interval == ref.interval).mean()), 4),
-            "range": round(float(np.isclose(o.range_km, ref.range_km).mean()), 4),
-            "depth": round(float(np.isclose(o.depth_m, ref.depth_m).mean()), 4)}
+        out["_torch_onnx_same"] = same_estimates(routes["onnx"], ref)
+    if "onnx_int8" in routes:  # random weights and spectra: a sanity check of int8, not its accuracy
+        out["_torch_onnx_int8_same"] = same_estimates(routes["onnx_int8"], ref)
     return out
+
+
+def same_estimates(a, b) -> dict:
+    """Fractions of samples on which two Estimates give the same interval, range and depth."""
+    return {"interval": round(float((a.interval == b.interval).mean()), 4),
+            "range": round(float(np.isclose(a.range_km, b.range_km).mean()), 4),
+            "depth": round(float(np.isclose(a.depth_m, b.depth_m).mean()), 4)}
 
 
 def per_model(arms: dict, x: np.ndarray, repeats: int) -> dict:
@@ -234,6 +262,27 @@ def per_model(arms: dict, x: np.ndarray, repeats: int) -> dict:
     return {arm: {p: round(1e3 * statistics.median(s), 2) for p, s in d.items()} for arm, d in sec.items()}
 
 
+def int8_accuracy_mini() -> dict:
+    """int8 against fp32 on the trained mini bundle, [fp32, int8] per metric: the two evaluation
+    reports (torch and onnx-int8 backends) per case, and the export's validation check per model;
+    the files it needs and how to make them where one is missing."""
+    paths = {k: str(p.relative_to(ROOT)) for k, p in MINI_INT8.items()}
+    missing = [paths[k] for k, p in MINI_INT8.items() if not p.is_file()]
+    if missing:
+        return {"paths": paths, "missing": missing, "make": MINI_INT8_MAKE}
+    fp32, int8, check = (json.loads(p.read_text()) for p in MINI_INT8.values())
+    pair = lambda f: [round(f(fp32), 4), round(f(int8), 4)]  # noqa: E731
+    cases = {c: {"step1_accuracy_percent": pair(lambda m: m["cases"][c]["step1_accuracy_percent"]),
+                 "ResNet50-2-2-R_mae_km": pair(lambda m: m["cases"][c]["range_mae_km"]),
+                 "ResNet50-2-2-D_mae_m": pair(lambda m: m["cases"][c]["depth_mae_m"]),
+                 "cascade_range_mae_km": pair(lambda m: m["cascade"][c]["range_mae_km"]),
+                 "cascade_depth_mae_m": pair(lambda m: m["cascade"][c]["depth_mae_m"])} for c in fp32["cases"]}
+    return {"paths": paths, "backends": [fp32["backend"], int8["backend"]], "cases": cases,
+            "validation": {n: {k: c[k] for k in ("same_argmax", "accuracy_fp32", "accuracy_int8")}
+                           for n, c in check["models"].items()},
+            "validation_note": check["check"]}
+
+
 # ----------------------------------------------------------------------------------------------
 
 
@@ -247,8 +296,8 @@ def main(argv=None) -> int:
                     help="per-model breakdown: timed calls per model and arm (default 3)")
     ap.add_argument("--core", type=int, default=None, help="the core to pin to (default: the last allowed one)")
     ap.add_argument("--bundle", default=None, metavar="DIR",
-                    help="the synthetic bundle: built in DIR and kept, or reused if DIR has models.json and onnx/ "
-                         "(default: a temporary one, deleted at the end)")
+                    help="the synthetic bundle: built in DIR and kept, or reused if DIR has models.json, onnx/ and "
+                         "onnx-int8/ (default: a temporary one, deleted at the end)")
     ap.add_argument("--no-balance", action="store_true",
                     help="keep ResNet50-1's random fc bias (most random spectra then go to one interval)")
     ap.add_argument("--quick", action="store_true", help="10 calls, batch 256, 1 repeat; nothing written")
@@ -274,7 +323,7 @@ def main(argv=None) -> int:
         tmp = Path(tempfile.mkdtemp(prefix="bench-infer-"))
         bundle = tmp / "bundle"
     try:
-        reused = (bundle / "models.json").is_file() and (bundle / "onnx").is_dir()
+        reused = (bundle / "models.json").is_file() and all((bundle / d).is_dir() for d in ("onnx", "onnx-int8"))
         if reused:
             bundle_facts = {"reused": str(bundle)}
         else:
@@ -304,11 +353,12 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
     t0 = time.perf_counter()
     loc_torch = Localizer(bundle, backend="torch")
     loc_onnx = Localizer(bundle, backend="onnx")
+    loc_int8 = Localizer(bundle, backend="onnx-int8")
     load_s = round(time.perf_counter() - t0, 1)
     f = len(loc_torch.freqs_hz)
     rng = np.random.default_rng(SEED + 1)
     wrap = autocast_around_localize(loc_torch, spectra(rng, 4, f))
-    arms = {"torch": loc_torch, "onnx": loc_onnx, "torch_bf16": bf16_localizer(loc_torch)}
+    arms = {"torch": loc_torch, "onnx": loc_onnx, "torch_bf16": bf16_localizer(loc_torch), "onnx_int8": loc_int8}
     macs = {n: forward_macs(net.net, f) for n, net in loc_torch._nets.items()}
     cascade_macs = macs[loc_torch.step1.name] + statistics.mean(
         macs[r.name] + macs[d.name] for r, d in loc_torch.routes)
@@ -327,7 +377,7 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
     best_lat = min((lat[a]["median_ms"], a) for a in arms)
     return {
         "benchmark": "Localizer.localize (infer/localizer.py): the full-size two-step cascade (9 x ResNet50-1D, "
-                     "Table 1/3), one core, torch fp32 vs onnxruntime vs torch bf16 autocast",
+                     "Table 1/3), one core, torch fp32 vs onnxruntime fp32 vs torch bf16 autocast vs onnxruntime int8",
         "latency_ms": lat,
         "throughput": thr,
         "per_model_ms": models,
@@ -344,11 +394,17 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
         "arms": {"torch": "Localizer(backend='torch'), fp32, torch.no_grad",
                  "onnx": "Localizer(backend='onnx'): onnxruntime CPUExecutionProvider, intra_op_num_threads=1",
                  "torch_bf16": "the torch arm with every network under torch.autocast('cpu', dtype=torch.bfloat16), "
-                               "logits cast back to fp32; weights stay fp32"},
+                               "logits cast back to fp32; weights stay fp32",
+                 "onnx_int8": "Localizer(backend='onnx-int8'): infer.export.quantize's static int8 QDQ models "
+                              "(int8 weights per channel, uint8 activations; first Conv and Gemm fp32) on "
+                              "onnxruntime CPUExecutionProvider, intra_op_num_threads=1"},
         "bf16_note": BF16_NOTE,
+        "int8_note": INT8_NOTE,
+        "int8_accuracy_mini": int8_accuracy_mini(),
         "autocast_around_localize": wrap,
         "routing_note": "_routing: samples per step-1 interval of each batch (torch arm); each interval's samples "
-                        "go to its step-2 range and depth model as one batch",
+                        "go to its step-2 range and depth model as one batch; _torch_onnx_same, _torch_onnx_int8_same: "
+                        "fractions of the batch on which that arm's interval, range and depth equal the torch arm's",
         "forward_macs_per_sample": macs,
         "cascade_macs_per_sample": int(cascade_macs),
         "input": "random magnitude spectra |complex Gaussian| at the bundle's frequencies",
@@ -379,14 +435,19 @@ def print_result(res: dict) -> None:
         for p in d[arms[0]]:
             print(f"{f'  ms, batch {b}: {p}':<{w}}" + "".join(f"{d[a][p]:>14.2f}" for a in arms))
     for b, r in res["throughput"].items():
-        extra = f", torch/onnx same estimates {r['_torch_onnx_same']}" if "_torch_onnx_same" in r else ""
+        extra = "".join(f", {k[1:]} {r[k]}" for k in ("_torch_onnx_same", "_torch_onnx_int8_same") if k in r)
         print(f"batch {b}: samples per step-1 interval {r['_routing']}{extra}")
     g, best = res["goals"], res["best"]
     print(f"goals: <= {g['latency_ms']:g} ms per sample (best {best['latency_ms']:.1f} ms, {best['latency_arm']}; "
           f"paper {g['paper_ms_per_sample']:g} ms), >= {g['samples_per_s_per_core']:,.0f} samples/s per core "
           f"(best {best['samples_per_s']:.0f}, {best['samples_per_s_arm']}, batch {best['samples_per_s_batch']})")
     print(f"cascade {res['cascade_macs_per_sample'] / 1e6:.0f} MMAC/sample; autocast around localize: "
-          f"{res['autocast_around_localize']}; bf16: {res['bf16_note']}")
+          f"{res['autocast_around_localize']}; bf16: {res['bf16_note']}; int8: {res['int8_note']}")
+    mini = res["int8_accuracy_mini"]
+    for c, d in mini.get("cases", {}).items():
+        print(f"int8 accuracy, mini bundle, {c} [fp32, int8]: " + ", ".join(f"{k} {v}" for k, v in d.items()))
+    if "missing" in mini:
+        print(f"int8 accuracy, mini bundle: missing {mini['missing']} (make: {'; '.join(mini['make'])})")
     la = res["load_average"]
     print(f"{res['cpu']}, core {res['core']}, torch {res['torch']}, onnxruntime {res['onnxruntime']}; "
           f"load average {la['before_1_5_15min'][0]} -> {la['after_1_5_15min'][0]}; {res['wall_s']:.0f} s")

@@ -12,6 +12,9 @@ depth models whose interval holds that step-1 class (datagen.labels.step2_models
 the bundle (infer.calibration; T = 1 before calibration). The estimate is the most probable class's
 value; the credible interval spans the 5th to 95th percentile of the class distribution, which is
 ordered in range (or depth).
+
+Backends: "torch" (the checkpoints), "onnx" (OUT/onnx/, python -m infer export) and "onnx-int8"
+(OUT/onnx-int8/, export --quantize int8; how its classes agree with fp32: OUT/onnx-int8/check.json).
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from datagen.features import features
 from datagen.labels import ModelSpec, step2_models
 
 CREDIBLE = 0.90
+BACKENDS = ("torch", "onnx", "onnx-int8")  # an onnxruntime backend reads OUT/<backend>/<name>.onnx (infer.export)
 
 
 @dataclass(frozen=True)
@@ -86,8 +90,8 @@ class Localizer:
             raise ConfigError("models", sorted(models), "models of one feature grid (n_f, frequencies)")
         self.freqs_hz, self.n_f = np.asarray(first["freqs_hz"]), first["n_f"]
         self.temperature = {name: float(e.get("temperature", 1.0)) for name, e in models.items()}
-        if backend not in ("torch", "onnx"):
-            raise ConfigError("backend", backend, "torch or onnx")
+        if backend not in BACKENDS:
+            raise ConfigError("backend", backend, f"one of {', '.join(BACKENDS)}")
         self.backend = backend
         self._nets = {name: self._load(name, models[name]) for name in models}
 
@@ -96,9 +100,10 @@ class Localizer:
             from train.bundle import load_model
             return load_model(self.bundle, name)
         import onnxruntime as ort
-        path = self.bundle / "onnx" / f"{name}.onnx"
+        path = self.bundle / self.backend / f"{name}.onnx"
         if not path.is_file():
-            raise ConfigError("backend", "onnx", f"an exported bundle: {path} missing (python -m infer export)")
+            how = "python -m infer export" + " --quantize int8 --data DATA" * (self.backend == "onnx-int8")
+            raise ConfigError("backend", self.backend, f"an exported bundle: {path} missing ({how})")
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = 1
         return ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
@@ -106,7 +111,7 @@ class Localizer:
     def logits(self, name: str, x: np.ndarray) -> np.ndarray:
         """Logits (N, K) of one model for features (N, F) float32."""
         net = self._nets[name]
-        if self.backend == "onnx":
+        if self.backend != "torch":
             return net.run(None, {net.get_inputs()[0].name: np.ascontiguousarray(x, np.float32)})[0]
         import torch
         with torch.no_grad():

@@ -1,5 +1,5 @@
-"""Inference: the cascade's routing and batching, inputs, calibration, ONNX, the evaluation report,
-and bad inputs of `infer localize`."""
+"""Inference: the cascade's routing and batching, inputs, calibration, ONNX (fp32 and int8), the
+evaluation report, and bad inputs of `infer localize`."""
 import json
 import subprocess
 import sys
@@ -63,11 +63,21 @@ def test_calibration_lowers_the_validation_nll(loc, tiny_dataset):
         assert s["nll_after"] <= s["nll_before"] + 1e-9 and 0.05 <= s["temperature"] <= 20
 
 
-def test_onnx_and_torch_agree(tiny_bundle, loc, tiny_dataset):
+@pytest.fixture(scope="module")
+def onnx_paths(tiny_bundle):
     from infer.export import export
+    return export(tiny_bundle)
+
+
+@pytest.fixture(scope="module")
+def int8_paths(tiny_bundle, tiny_dataset, onnx_paths):
+    from infer.export import quantize, validation_features
+    return quantize(tiny_bundle, validation_features(tiny_bundle, tiny_dataset[0]), "the tiny validation set")
+
+
+def test_onnx_and_torch_agree(tiny_bundle, loc, tiny_dataset, onnx_paths):
     from infer.localizer import Localizer
-    paths = export(tiny_bundle)
-    assert len(paths) == 9 and all(p.stat().st_size > 1000 for p in paths)
+    assert len(onnx_paths) == 9 and all(p.stat().st_size > 1000 for p in onnx_paths)
     onnx = Localizer(tiny_bundle, backend="onnx")
     p, _ = case_pressure(tiny_dataset, "case3")
     a, b = loc.localize(p), onnx.localize(p)
@@ -76,6 +86,53 @@ def test_onnx_and_torch_agree(tiny_bundle, loc, tiny_dataset):
     from datagen.features import features
     np.testing.assert_allclose(onnx.logits("ResNet50-1", features(p)), loc.logits("ResNet50-1", features(p)),
                                rtol=1e-4, atol=1e-4)
+
+
+def test_int8_export_writes_every_model_and_its_check(tiny_bundle, int8_paths):
+    import onnx
+    names = list(json.loads((tiny_bundle / "models.json").read_text())["models"])
+    assert [p.name for p in int8_paths] == [f"{n}.onnx" for n in names]
+    ops = {n.op_type for n in onnx.load(str(int8_paths[0])).graph.node}
+    assert {"QuantizeLinear", "DequantizeLinear", "Conv"} <= ops
+    check = json.loads((tiny_bundle / "onnx-int8" / "check.json").read_text())
+    assert set(check["models"]) == {p.stem for p in int8_paths}
+    for c in check["models"].values():
+        assert c["samples"] > 0 and all(0 <= c[k] <= 1 for k in ("same_argmax", "accuracy_fp32", "accuracy_int8"))
+    assert not list(tiny_bundle.glob("onnx*/*.tmp-*"))  # every file renamed whole, no temporary left
+
+
+def logit_error(z: np.ndarray, ref: np.ndarray) -> float:
+    """RMS of z - ref over the spread of ref: 0 for the same logits."""
+    return float(np.sqrt(np.mean((z - ref) ** 2)) / ref.std())
+
+
+def test_int8_localizes_and_agrees_with_fp32(tiny_bundle, tiny_dataset, loc, int8_paths, tmp_path):
+    """The tiny ResNet50-1 (12 steps) sends almost every sample to one class, so its argmax alone could
+    pass a broken quantization too: its logits are held to a bound that one calibrated on features 100
+    times too large fails (activation ranges 100 times too wide leave a few int8 steps to the real ones)."""
+    from infer.export import quantize_one, session, validation_features
+    from infer.localizer import Localizer
+    int8 = Localizer(tiny_bundle, backend="onnx-int8")
+    p, _ = case_pressure(tiny_dataset, "case3")
+    est = int8.localize(p)
+    assert est.range_km.shape == (len(p),) and np.all(est.range_ci_km[:, 0] <= est.range_ci_km[:, 1])
+    x, _ = validation_features(tiny_bundle, tiny_dataset[0])["ResNet50-1"]
+    ref, z = loc.logits("ResNet50-1", x), int8.logits("ResNet50-1", x)
+    assert np.mean(z.argmax(1) == ref.argmax(1)) >= 0.95
+    quantize_one(tiny_bundle / "onnx" / "ResNet50-1.onnx", tmp_path / "bad.onnx", x * 100)
+    bad = session(tmp_path / "bad.onnx").run(None, {"features": x})[0]
+    assert logit_error(z, ref) < 0.1 < logit_error(bad, ref)  # measured: 0.003-0.008 and 1.0-1.9 (mini: 0.013, 1.05)
+
+
+def test_quantize_without_data_exits_2_and_writes_nothing(tiny_bundle, tmp_path):
+    import shutil
+    bundle = tmp_path / "b"
+    shutil.copytree(tiny_bundle, bundle, ignore=shutil.ignore_patterns("onnx*"))
+    r = subprocess.run([sys.executable, "-m", "infer", "export", "--models", str(bundle), "--format", "onnx",
+                        "--quantize", "int8"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: --data"), r.stderr[-2000:]
+    assert not list(bundle.glob("onnx*"))
 
 
 def test_evaluate_writes_every_figure_and_metric(tiny_bundle, tiny_dataset, tmp_path):
