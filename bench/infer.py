@@ -32,7 +32,11 @@ Localizer's onnxruntime sessions run intra_op_num_threads=1.
 
 Goals: <= 10 ms per sample (the paper: 125 ms on one i7 core) and >= 1,000 samples/s per core.
 
-    python bench/infer.py                  # ~6-8 minutes on 2 cores; writes bench/results/infer.json
+Baselines (bench/baselines.py), in the same run: seconds per sample of the cascade (torch arm) and of
+the matched-field baselines (infer.mfp: exhaustive over the tiny grid's replicas, extrapolated to the
+paper grid's; focalized on --focalize samples) on the same case-3 replicas.
+
+    python bench/infer.py                  # ~8-10 minutes on 2 cores; writes bench/results/infer.json
     python bench/infer.py --quick          # few calls, batch 256 only, prints only
     python bench/infer.py --bundle DIR     # build the synthetic bundle in DIR (kept) or reuse it
 """
@@ -62,6 +66,7 @@ from datagen.grids import load_config  # noqa: E402
 from train.precision import cpu_flags  # noqa: E402
 from train.resnet1d import STRIDES, TABLE1_LAYERS  # noqa: E402
 from machine import cpu_model, forward_macs, git  # noqa: E402  (bench/machine.py)
+from baselines import baselines  # noqa: E402  (bench/baselines.py)
 
 RESULT = ROOT / "bench" / "results" / "infer.json"
 SEED = 2019
@@ -300,6 +305,8 @@ def main(argv=None) -> int:
                          "onnx-int8/ (default: a temporary one, deleted at the end)")
     ap.add_argument("--no-balance", action="store_true",
                     help="keep ResNet50-1's random fc bias (most random spectra then go to one interval)")
+    ap.add_argument("--focalize", type=int, default=2, metavar="N",
+                    help="baselines: focalized MFP on N of the case-3 samples (default 2; about a minute each)")
     ap.add_argument("--quick", action="store_true", help="10 calls, batch 256, 1 repeat; nothing written")
     args = ap.parse_args(argv)
     if args.quick:
@@ -373,6 +380,10 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
     models = {"1": per_model(arms, spectra(rng, 1, f), max(10, args.model_repeats)),
               str(batches[0]): per_model(arms, spectra(rng, batches[0], f), args.model_repeats)}
 
+    print(f"baselines (bench/baselines.py): the cascade and MFP on case-3 replicas, {args.focalize} focalized ...",
+          flush=True)
+    base = baselines(loc_torch, 0 if args.quick else args.focalize)
+
     best_rate = max((r[a]["samples_per_s"], a, b) for b, r in thr.items() for a in arms)
     best_lat = min((lat[a]["median_ms"], a) for a in arms)
     return {
@@ -401,6 +412,7 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
         "bf16_note": BF16_NOTE,
         "int8_note": INT8_NOTE,
         "int8_accuracy_mini": int8_accuracy_mini(),
+        "baselines": base,
         "autocast_around_localize": wrap,
         "routing_note": "_routing: samples per step-1 interval of each batch (torch arm); each interval's samples "
                         "go to its step-2 range and depth model as one batch; _torch_onnx_same, _torch_onnx_int8_same: "
@@ -448,6 +460,12 @@ def print_result(res: dict) -> None:
         print(f"int8 accuracy, mini bundle, {c} [fp32, int8]: " + ", ".join(f"{k} {v}" for k, v in d.items()))
     if "missing" in mini:
         print(f"int8 accuracy, mini bundle: missing {mini['missing']} (make: {'; '.join(mini['make'])})")
+    b = res["baselines"]
+    ex, fo = b["mfp_exhaustive"], b["mfp_focalized"]
+    print(f"same case-3 samples: cascade (torch) {b['cascade_torch_s_per_sample']:.3g} s/sample; MFP exhaustive over "
+          f"{ex['replicas']:,} replicas {ex['s_per_sample']:.3g} s/sample ({ex['pairs_per_s']:,} pairs/s; paper grid "
+          f"extrapolated {ex['paper_grid_s_per_sample_extrapolated']:g} s); MFP focalized "
+          f"{fo['s_per_sample'] if fo['s_per_sample'] is not None else '-'} s/sample (paper: SAGA 600 s)")
     la = res["load_average"]
     print(f"{res['cpu']}, core {res['core']}, torch {res['torch']}, onnxruntime {res['onnxruntime']}; "
           f"load average {la['before_1_5_15min'][0]} -> {la['after_1_5_15min'][0]}; {res['wall_s']:.0f} s")
