@@ -45,6 +45,8 @@ def run(args) -> int:
     series = args.fs is not None or Path(args.input).suffix.lower() == ".wav"
     if not series and (args.pulse_s is not None or args.threshold_db is not None):
         raise ConfigError("--pulse-s/--threshold-db", args.input, "a time series input (.wav, or .npy with --fs)")
+    if series and args.freqs:
+        raise ConfigError("--freqs", args.freqs, "not given for a time series (its pulses are taken at the bundle's)")
     if series:
         from . import frontend
         x, fs, full = frontend.read_recording(args.input, args.fs)

@@ -9,7 +9,8 @@
                  the MFP baselines (exhaustive; focalized on --focalize pulses), Figs. 12 and 13
 
 then prints the models, where the report is, and the plan of the paper's grid. Every config is checked before any work;
-rerunning resumes every stage (intact shards and finished models are kept). `make run` runs this.
+rerunning resumes every stage (intact shards and finished models are kept; the report and the trial are
+remade only when the bundle, the dataset or --focalize changed: OUT/*/stamp.json). `make run` runs this.
 """
 from __future__ import annotations
 
@@ -62,10 +63,15 @@ def run(args) -> int:
     from infer.evaluate import evaluate
     from train import summary
     calibrate.run(argparse.Namespace(models=str(runs), data=str(data)))
-    evaluate(runs, data, out / "report", baseline="mfp", focalize_n=0)
-    trial.run(argparse.Namespace(models=str(runs), out=str(out / "trial"), seed=trial.SEED, pulses=trial.PULSES,
-                                 interval_s=trial.INTERVAL_S, snr_near=trial.SNR_DB[0], snr_far=trial.SNR_DB[1],
-                                 backend="torch", baseline="mfp", data=str(data), focalize=args.focalize))
+    stamp = {"bundle": _sha256(runs / "models.json"), "data": _sha256(data / "dataset.json"), "focalize": args.focalize}
+    if _stale(out / "report", stamp):
+        evaluate(runs, data, out / "report", baseline="mfp", focalize_n=0)
+        _stamp(out / "report", stamp)
+    if _stale(out / "trial", stamp):
+        trial.run(argparse.Namespace(models=str(runs), out=str(out / "trial"), seed=trial.SEED, pulses=trial.PULSES,
+                                     interval_s=trial.INTERVAL_S, snr_near=trial.SNR_DB[0], snr_far=trial.SNR_DB[1],
+                                     backend="torch", baseline="mfp", data=str(data), focalize=args.focalize))
+        _stamp(out / "trial", stamp)
     summary.run(argparse.Namespace(config=args.train_config, data=str(data), grid=args.grid))
     print(f"\nmodels: {runs / 'models.json'}; loss curves (Fig. 6): {runs}/<model>/loss.png")
     print(f"report: {out / 'report' / 'README.md'} (metrics.json, fig7_step1.png, fig8_step2.png, fig9_spectrum.png, "
@@ -73,3 +79,25 @@ def run(args) -> int:
     print(f"sea trial: {out / 'trial' / 'README.md'} (trial.wav, fig12_trial.png, fig13_trial.png)\n")
     print(report(make_plan(paper)))
     return 0
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _stale(folder: Path, stamp: dict) -> bool:
+    """True when folder must be (re)made: its stamp is not this bundle's, data's and settings'."""
+    import json
+    try:
+        if json.loads((folder / "stamp.json").read_text()) == stamp:
+            print(f"{folder.name}: up to date for this bundle and data, kept", file=sys.stderr)
+            return False
+    except (OSError, ValueError):
+        pass
+    return True
+
+
+def _stamp(folder: Path, stamp: dict):
+    import json
+    (folder / "stamp.json").write_text(json.dumps(stamp) + "\n")

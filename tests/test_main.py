@@ -34,3 +34,4 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)
     assert again.returncode == 0 and "generate: done, 38 shards (38 reused)" in again.stderr
     assert again.stderr.count("finished, skipped") == 9
+    assert "report: up to date" in again.stderr and "trial: up to date" in again.stderr
