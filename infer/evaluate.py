@@ -42,7 +42,8 @@ def add_arguments(p):
     p.add_argument("--out", required=True, help="report directory: metrics.json, README.md, PNGs")
     p.add_argument("--backend", choices=("torch", "onnx", "onnx-int8"), default="torch")
     p.add_argument("--compare", default=None, metavar="BUNDLE",
-                   help="a second bundle (e.g. noise-augmented models) whose SNR curves Fig. 10 shows beside")
+                   help="a second bundle (e.g. noise-augmented models) whose SNR curves Fig. 10 shows beside; "
+                        "it needs only ResNet50-1 and the ResNet50-2-2 pair")
     p.add_argument("--baseline", choices=("mfp",), default=None, help="also run the matched-field baselines (infer.mfp)")
     p.add_argument("--replicas", default=None, help="--baseline mfp: the replica database (default: --data's training shards)")
     p.add_argument("--focalize", type=int, default=1, metavar="N",
@@ -175,7 +176,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     print(f"evaluate: SNR (Fig. 10): {', '.join(snrs)}", file=sys.stderr, flush=True)
     m["snr"] = {s[9:]: step_tests(loc, ds, s) for s in snrs}
     if compare:
-        other = Localizer(compare, backend)
+        other = Localizer(compare, backend, need=(RANGE_MODEL, DEPTH_MODEL))  # all Fig. 10 uses
         m["compare"] = {"bundle": str(compare), "snr": {s[9:]: step_tests(other, ds, s) for s in snrs}}
     print("evaluate: the cascade over 1-20 km (Fig. 13)", file=sys.stderr, flush=True)
     m["cascade"] = {c: cascade_test(loc, ds, c) for c in CASES}

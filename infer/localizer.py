@@ -72,7 +72,10 @@ def credible(probs: np.ndarray, values: np.ndarray, mass: float = CREDIBLE) -> n
 
 
 class Localizer:
-    def __init__(self, bundle, backend: str = "torch"):
+    def __init__(self, bundle, backend: str = "torch", need=None):
+        """need: the step-2 model names a use requires (default: the whole cascade). A bundle holding its
+        step-1 model and those alone (evaluate --compare's ResNet50-2-2 pair, say) is then read, but
+        cannot localize."""
         from train.bundle import read_bundle
         self.bundle = Path(bundle)
         models = read_bundle(self.bundle)
@@ -81,8 +84,11 @@ class Localizer:
         if len(step1) != 1:
             raise ConfigError("models", sorted(models), f"a bundle with one step-1 model ({self.bundle}/models.json)")
         self.step1 = step1[0]
-        self.routes = [step2_models(list(self.specs.values()), k) for k in range(self.step1.n_classes)]
-        missing = sorted({m.name for pair in self.routes for m in pair} - set(models))
+        if need is None:
+            self.routes = [step2_models(list(self.specs.values()), k) for k in range(self.step1.n_classes)]
+            missing = sorted({m.name for pair in self.routes for m in pair} - set(models))
+        else:
+            self.routes, missing = None, sorted(set(need) - set(models))
         if missing:
             raise ConfigError("models", sorted(models), f"a complete bundle: missing {missing}")
         first = models[self.step1.name]["features"]
@@ -141,6 +147,8 @@ class Localizer:
         return x
 
     def localize(self, spectra, freqs_hz=None) -> Estimate:
+        if self.routes is None:
+            raise ConfigError("models", sorted(self.specs), f"a complete bundle for the cascade ({self.bundle})")
         x = self.check(spectra, freqs_hz)
         lead = x.shape[:-1]
         q = features(x.reshape(-1, x.shape[-1]), self.n_f)

@@ -200,3 +200,23 @@ def test_localize_writes_json_and_csv(tiny_bundle, tiny_dataset, tmp_path):
     rows = json.loads(out.read_text())["samples"]
     assert len(rows) == 4 and {"range_km", "depth_m", "interval", "range_lo_km", "depth_hi_m"} <= set(rows[0])
     assert out.with_suffix(".csv").read_text().count("\n") == 5
+
+
+def test_a_bundle_with_only_what_fig_10_needs_can_be_compared_but_not_localized(tiny_bundle, tmp_path):
+    import shutil
+    from datagen.errors import ConfigError
+    from infer.localizer import Localizer
+    part = tmp_path / "part"
+    shutil.copytree(tiny_bundle, part, ignore=shutil.ignore_patterns("onnx*"))
+    models = json.loads((part / "models.json").read_text())
+    for name in ("ResNet50-2-1-R", "ResNet50-2-3-D", "ResNet50-2-4-R"):
+        del models["models"][name]
+    (part / "models.json").write_text(json.dumps(models))
+    with pytest.raises(ConfigError, match="complete bundle"):
+        Localizer(part)
+    loc = Localizer(part, need=("ResNet50-2-2-R", "ResNet50-2-2-D"))
+    assert loc.probs("ResNet50-2-2-R", np.random.default_rng(0).random((3, 101), np.float32)).shape == (3, 71)
+    with pytest.raises(ConfigError, match="complete bundle for the cascade"):
+        loc.localize(np.ones((2, 101)))
+    with pytest.raises(ConfigError, match=r"missing \['ResNet50-2-1-R'\]"):
+        Localizer(part, need=("ResNet50-2-1-R",))
