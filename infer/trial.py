@@ -42,11 +42,13 @@ from datagen.errors import ConfigError, check_range
 from datagen.features import features
 
 from . import frontend
+from .localizer import BACKENDS
 from .paper import PAPER
 
 PULSES, FIRST_LEG, PAUSE_S, INTERVAL_S = 80, 47, 600.0, 64.0  # 47 in 50 min, 10 min off, 33 in 35 min
 TRACK_M = (3000.0, 16000.0)
 DEPTH_M = (5.0, 8.0)
+DEPTH_PERIOD_S = 1800.0  # the source depth's slow swing within DEPTH_M
 WATER_DEPTH_M = (68.0, 73.0)
 WATER_STEP_M = 0.25  # per pulse
 SNR_DB = (20.0, 10.0)  # near, far end of the track
@@ -74,11 +76,11 @@ def add_arguments(p):
     p.add_argument("--interval-s", type=float, default=INTERVAL_S, help=f"s between pulses (default {INTERVAL_S:g})")
     p.add_argument("--snr-near", type=float, default=SNR_DB[0], help=f"in-band SNR (dB, Eq. 13) at 3 km (default {SNR_DB[0]:g})")
     p.add_argument("--snr-far", type=float, default=SNR_DB[1], help=f"in-band SNR (dB) at 16 km (default {SNR_DB[1]:g})")
-    p.add_argument("--backend", choices=("torch", "onnx"), default="torch")
+    p.add_argument("--backend", choices=BACKENDS, default="torch")
     p.add_argument("--baseline", choices=("mfp",), default=None, help="also localize with the matched-field baselines")
     p.add_argument("--data", default=None, help="with --baseline mfp: the dataset whose training shards are the replicas")
     p.add_argument("--focalize", type=int, default=4, metavar="N",
-                   help="with --baseline mfp: focalized MFP on N pulses spread over the track (default 4; ~30 s each)")
+                   help="with --baseline mfp: focalized MFP on N pulses spread over the track (default 4; about a minute each here)")
 
 
 def schedule(n: int, interval_s: float) -> np.ndarray:
@@ -93,7 +95,7 @@ def draw_truth(space, n: int, interval_s: float, snr_db, rng) -> Truth:
     frac = (t - t[0]) / max(t[-1] - t[0], 1e-9)
     r = TRACK_M[0] + frac * (TRACK_M[1] - TRACK_M[0])
     mid, amp = np.mean(DEPTH_M), np.ptp(DEPTH_M) / 2
-    z = mid + amp * np.sin(2 * np.pi * (t - t[0]) / 1800.0 + rng.uniform(0, 2 * np.pi))
+    z = mid + amp * np.sin(2 * np.pi * (t - t[0]) / DEPTH_PERIOD_S + rng.uniform(0, 2 * np.pi))
     w = np.empty(n)
     w[0] = rng.uniform(WATER_DEPTH_M[0] + 0.5, WATER_DEPTH_M[1] - 0.5)
     for i in range(1, n):  # a random walk reflected at the bounds
