@@ -202,11 +202,18 @@ def report_markdown(m: dict) -> str:
                     f"{t.get('range_mae_km', float('nan')):.3f} ({p['range_mae_km'][c]}) | "
                     f"{t.get('depth_mae_m', float('nan')):.2f} ({p['depth_mae_m'][c]}) | {k['range_mae_km']:.3f} | "
                     f"{k['depth_mae_m']:.2f} | {100 * k['range_coverage_90']:.0f}% / {100 * k['depth_coverage_90']:.0f}% |")
-    snr = ["| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |", "|---|---|---|---|"]
+    other = m.get("compare", {}).get("snr", {})
+    snr = ["| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |"
+           + (" compared bundle: step-1 % / range km / depth m |" if other else ""), "|---|---|---|---|" + "---|" * bool(other)]
     for s, t in m["snr"].items():
         pr, pd = p["snr_range_mae_km"].get(s, "-"), p["snr_depth_mae_m"].get(s, "-")
+        c = other.get(s)
         snr.append(f"| {s} | {t['step1_accuracy_percent']:.1f} | {t.get('range_mae_km', float('nan')):.3f} ({pr}) | "
-                   f"{t.get('depth_mae_m', float('nan')):.2f} ({pd}) |")
+                   f"{t.get('depth_mae_m', float('nan')):.2f} ({pd}) |"
+                   + (f" {c['step1_accuracy_percent']:.1f} / {c.get('range_mae_km', float('nan')):.3f} / "
+                      f"{c.get('depth_mae_m', float('nan')):.2f} |" if c else ""))
+    if other:
+        snr.append(f"\nCompared bundle: `{m['compare']['bundle']}`.")
     base = []
     if "baseline" in m:
         b = m["baseline"]["exhaustive"]
