@@ -197,8 +197,9 @@ def focalize(mag, space: Space, bounds=None, x0=None, seed: int = 0, popsize: in
         return 1.0 if q is None else float(bartlett(p, q))
 
     t0 = time.perf_counter()
-    if x0 is not None:
-        x0 = np.clip(np.asarray(x0, float), [lo for lo, _ in bounds], [hi for _, hi in bounds])
+    if x0 is not None:  # inside by a hair: scipy rescales x0 to [0, 1], and a value at a bound can round outside
+        lo, hi = np.array(bounds, float).T
+        x0 = np.clip(np.asarray(x0, float), lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     res = differential_evolution(objective, bounds, seed=seed, popsize=popsize, maxiter=maxiter, tol=tol,
                                  x0=x0, polish=True, init="latinhypercube")
     return Focalization(dict(zip(PARAMETERS, map(float, res.x))), float(res.fun), int(res.nfev),

@@ -89,3 +89,16 @@ def test_baseline_options_need_the_baseline(tiny_bundle, tiny_dataset, tmp_path)
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and r.stderr.strip().startswith("error: --replicas/--focalize")
     assert not (tmp_path / "r").exists()
+
+
+def test_focalization_starts_from_a_match_on_the_bounds():
+    """An exhaustive match on the grid's lower corner is a valid start (scipy rescales x0 to [0, 1], where
+    a value on a bound can round outside)."""
+    from datagen.grids import load_config
+    config = load_config("tiny")
+    space = Space.of_config(config)
+    box = np.array(space.bounds())
+    x0 = box[:, 0]
+    mag = np.abs(np.random.default_rng(1).standard_normal(101)) + 0.1
+    f = focalize(mag, space, x0=x0, seed=0, popsize=2, maxiter=1)
+    assert f.evaluations > 0 and 0 <= f.phi <= 1
