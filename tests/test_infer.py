@@ -212,7 +212,7 @@ def test_a_bundle_with_only_what_fig_10_needs_can_be_compared_but_not_localized(
     for name in ("ResNet50-2-1-R", "ResNet50-2-3-D", "ResNet50-2-4-R"):
         del models["models"][name]
     (part / "models.json").write_text(json.dumps(models))
-    with pytest.raises(ConfigError, match="complete bundle"):
+    with pytest.raises(ConfigError, match="range task"):  # no range model for [1, 5) km: no cascade
         Localizer(part)
     loc = Localizer(part, need=("ResNet50-2-2-R", "ResNet50-2-2-D"))
     assert loc.probs("ResNet50-2-2-R", np.random.default_rng(0).random((3, 101), np.float32)).shape == (3, 71)
