@@ -107,18 +107,26 @@ def fig13(m: dict, out: Path) -> str:
     for c in CASES:
         k = m["cascade"][c]
         for ax, key in zip(axes, ("range_errors_km", "depth_errors_m")):
-            e = np.sort(k[key])
-            line, = ax.plot(e, 100 * np.arange(1, len(e) + 1) / len(e), label=c)
+            line, = _error_curve(ax, k[key], label=c)
             if (b := _mfp(m, c)) is not None:
-                e = np.sort(b[key])
-                ax.plot(e, 100 * np.arange(1, len(e) + 1) / len(e), ":", color=line.get_color(), label=f"{c}, MFP")
+                _error_curve(ax, b[key], ":", color=line.get_color(), label=f"{c}, MFP")
+    _error_axes(axes, "samples")
+    return _save(fig, out, "fig13_errors.png")
+
+
+def _error_curve(ax, errors, *fmt, **kw):
+    """Fig. 13's curve: the percentage of estimates whose error is below x."""
+    e = np.sort(errors)
+    return ax.plot(e, 100 * np.arange(1, len(e) + 1) / len(e), *fmt, **kw)
+
+
+def _error_axes(axes, what: str):
     axes[0].set_xlabel("range error (km)")
     axes[1].set_xlabel("depth error (m)")
     for ax in axes:
-        ax.set_ylabel("samples with smaller error (%)")
+        ax.set_ylabel(f"{what} with smaller error (%)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    return _save(fig, out, "fig13_errors.png")
 
 
 def _mfp(m: dict, set_name: str):
@@ -168,15 +176,9 @@ def trial_figures(m: dict, truth, out: Path) -> list[str]:
     for key, label, _, color in TRIAL_METHODS:
         if key in m:
             for ax, err in zip(axes, ("range_errors_km", "depth_errors_m")):
-                e = np.sort(m[key][err])
-                ax.step(e, 100 * np.arange(1, len(e) + 1) / len(e), where="post", color=color, label=label)
-    axes[0].axvline(1.5, color="gray", ls=":", lw=1)
+                _error_curve(ax, m[key][err], drawstyle="steps-post", color=color, label=label)
+    axes[0].axvline(1.5, color="gray", ls=":", lw=1)  # the paper's 1.5 km and 10 m marks
     axes[1].axvline(10, color="gray", ls=":", lw=1)
-    axes[0].set_xlabel("range error (km)")
-    axes[1].set_xlabel("depth error (m)")
-    for ax in axes:
-        ax.set_ylabel("pulses with smaller error (%)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    _error_axes(axes, "pulses")
     names.append(_save(fig, out, "fig13_trial.png"))
     return names
