@@ -43,8 +43,6 @@ class Pulses:
     spectra: np.ndarray  # (P, F) complex128: P(f) of each pulse window
     start_s: np.ndarray  # (P,) window start, s from the recording's first sample
     onset_s: np.ndarray  # (P,) detected onset, s
-    fs_hz: float
-    window: int  # samples per window
     dropped: int  # windows that ran past the end
 
 
@@ -152,7 +150,7 @@ def pulses(x: np.ndarray, fs_hz: float, freqs_hz, pulse_s: float = PULSE_S, thre
         raise ConfigError("recording", "no pulse found",
                           f"pulses {threshold_db:g} dB above the noise floor in {freqs_hz.min():g}-{freqs_hz.max():g} Hz")
     windows = np.stack([x[s:s + n] for s in start])
-    return Pulses(dft(windows, fs_hz, freqs_hz), start / fs_hz, on / fs_hz, fs_hz, n, int((~keep).sum()))
+    return Pulses(dft(windows, fs_hz, freqs_hz), start / fs_hz, on / fs_hz, int((~keep).sum()))
 
 
 def synthesize(freqs_hz, amplitudes, fs_hz: float, n: int) -> np.ndarray:

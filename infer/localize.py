@@ -68,8 +68,8 @@ def run(args) -> int:
     loc.check(x, freqs)
     rows = loc.localize(x, freqs).rows()
     if series:
-        for row, t in zip(rows, found.onset_s):
-            row["onset_s"] = round(float(t), 3)
+        for row, t, w in zip(rows, found.onset_s, found.start_s):
+            row["onset_s"], row["window_start_s"] = round(float(t), 3), round(float(w), 3)
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:
         tmp.write_text(json.dumps({"models": str(args.models), "input": str(args.input), "shape": list(x.shape),

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,7 +57,6 @@ class Matches:
     phi: np.ndarray
     seconds: float = 0.0
     replicas: int = 0
-    extra: dict = field(default_factory=dict)
 
 
 def exhaustive(dataset, mags, n_f: int = N_F, progress: bool = True) -> Matches:
