@@ -201,11 +201,8 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(args.seed)
     truth = draw_truth(space, args.pulses, args.interval_s, (args.snr_near, args.snr_far), rng)
-    try:
-        space.grid.index_of(truth.seabed | {"water_depth_m": float(space.grid.axes["water_depth_m"][0])})
+    if all(np.isclose(space.grid.axes[k], v).any() for k, v in truth.seabed.items()):
         raise RuntimeError("the trial's seabed fell on a grid point; draw another seed")
-    except ConfigError:
-        pass  # off the grid, as intended
     x, clean = simulate(space, truth, loc.freqs_hz, rng)
     write_wav(out / "trial.wav", x, frontend.SAMPLE_RATE_HZ)
     write_truth(out / "truth.csv", truth)

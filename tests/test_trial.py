@@ -8,7 +8,7 @@ import pytest
 from infer import trial
 
 
-def run_trial(bundle, out, *extra, capsys=None):
+def run_trial(bundle, out, *extra):
     from infer.cli import main
     return main(["trial", "--models", str(bundle), "--out", str(out), "--pulses", "5", "--interval-s", "12", *extra])
 
