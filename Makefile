@@ -25,12 +25,17 @@ $(PYTHON):
 	$(PY) -m venv $(VENV)
 
 # A stamp per extra, remade when the lock or pyproject.toml change.
+# pip's own output (its notes on the machine's package indexes, say) goes to $(VENV)/pip.log, and to the
+# screen only when the install fails.
+PIP := $(PYTHON) -m pip install -q -c $(LOCK)
 $(VENV)/.oceanloc-run: $(LOCK) pyproject.toml | $(PYTHON)
-	$(PYTHON) -m pip install -q -c $(LOCK) -e .
+	@echo "installing the locked packages into $(VENV) (pip's output: $(VENV)/pip.log)"
+	@$(PIP) -e . > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@
 
 $(VENV)/.oceanloc-test: $(LOCK) pyproject.toml | $(PYTHON)
-	$(PYTHON) -m pip install -q -c $(LOCK) -e ".[test]"
+	@echo "installing the locked packages and the test extras into $(VENV) (pip's output: $(VENV)/pip.log)"
+	@$(PIP) -e ".[test]" > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
 	@touch $@ $(VENV)/.oceanloc-run
 
 install: $(VENV)/.oceanloc-run

@@ -28,8 +28,8 @@ PAPER_REPLICAS = 139_392 * 30 * 191
 
 def samples():
     """(magnitudes (S, F), ranges m, depth m, the paper Config)."""
-    from datagen.field import pressure
-    from datagen.grids import load_config
+    from datagen.physics.field import pressure
+    from datagen.problem.grids import load_config
     config = load_config("paper")
     r = np.array(SAMPLE_RANGES_KM) * 1e3
     mags = np.abs(pressure(config.test_cases["case3"], config.freqs_hz, [SAMPLE_DEPTH_M], r)[0])
@@ -38,9 +38,9 @@ def samples():
 
 def tiny_replicas(freqs_hz) -> list:
     """The tiny grid's replicas as best_matches blocks: (|p| (Z, R, F), ranges m, depths m, env index)."""
-    from datagen.field import magnitudes_from_modes
-    from datagen.grids import load_config
-    from datagen.modes import solve
+    from datagen.physics.field import magnitudes_from_modes
+    from datagen.physics.modes import solve
+    from datagen.problem.grids import load_config
     tiny = load_config("tiny")
     return [(magnitudes_from_modes(solve(tiny.grid.environment(i), freqs_hz), tiny.source_depths_m, tiny.ranges_m),
              tiny.ranges_m, tiny.source_depths_m, i) for i in range(len(tiny.grid))]

@@ -4,7 +4,7 @@
    frequencies x 30 depths x 191 ranges, unit-norm float16 magnitudes), nothing written; then in
    2 plain processes at once (what sharing the machine's two cores costs by itself), and in 2 plain
    processes that also write the shards (what shard writing costs, without Ray).
-2. Ray: `datagen.generate` on a local Ray with 2 actors, the same environments written as shards
+2. Ray: `datagen.generation.generate` on a local Ray with 2 actors, the same environments written as shards
    (range blocks, sha256, journal, Parquet manifest). Timed from the first task to the last result
    (starting Ray and the actors is reported apart). Overhead = Ray core-seconds per environment
    (wall x actors / environments) over the engine's seconds per environment, minus 1; it splits into
@@ -47,13 +47,15 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from datagen.features import features  # noqa: E402
-from datagen.field import pressure  # noqa: E402
-from datagen.grids import EnvironmentGrid, load_config  # noqa: E402
-from datagen.plan import make_plan  # noqa: E402
-from datagen.reader import Dataset, interval_samples  # noqa: E402
-from datagen.shards import replica  # noqa: E402
 from machine import cpu_model, git  # noqa: E402  (bench/machine.py)
+
+from datagen.dataset.dataset import Dataset, interval_samples
+from datagen.dataset.stream import batches
+from datagen.generation.plan import make_plan
+from datagen.generation.replica import replica
+from datagen.physics.field import pressure
+from datagen.problem.features import features
+from datagen.problem.grids import EnvironmentGrid, load_config
 
 RESULT = ROOT / "bench" / "results" / "generate.json"
 WORKERS = 2
@@ -90,7 +92,7 @@ def engine_alone(config, envs=None, barrier=None) -> float:
 def engine_parallel(config, processes: int, write: bool = False) -> float:
     """Seconds per environment per process with `processes` plain processes running the engine at
     once (no Ray): what sharing this machine's cores costs by itself; with write, each process also
-    writes its shard groups (datagen.generate.write_group), which is the job without Ray."""
+    writes its shard groups (datagen.generation.generate.write_group), which is the job without Ray."""
     ctx = multiprocessing.get_context("spawn")
     plan = make_plan(config)
     parts = np.array_split(np.arange(len(plan.groups)), processes)
@@ -103,7 +105,7 @@ def engine_parallel(config, processes: int, write: bool = False) -> float:
 
 def plain_job(config, groups, barrier, root) -> float:
     """One plain process of engine_parallel: its shard groups, computed (and written if root)."""
-    from datagen.generate import write_group
+    from datagen.generation.generate import write_group
     plan = make_plan(config)
     envs = np.concatenate([plan.groups[g] for g in groups])
     if root is None:
@@ -153,10 +155,10 @@ def reader_rates(ds, core: int) -> dict:
     allowed = os.sched_getaffinity(0)
     os.sched_setaffinity(0, {core})
     try:
-        for _ in ds.batches("ResNet50-1", BATCH, seed=1):  # warm: page cache, imports
+        for _ in batches(ds, "ResNet50-1", BATCH, seed=1):  # warm: page cache, imports
             pass
         t0, n = time.perf_counter(), 0
-        for b in ds.batches("ResNet50-1", BATCH, seed=2):  # the training stream, one slot
+        for b in batches(ds, "ResNet50-1", BATCH, seed=2):  # the training stream, one slot
             n += len(b.label)
         batched = n / (time.perf_counter() - t0)
         t0, m = time.perf_counter(), 0
@@ -183,7 +185,8 @@ def main(argv=None) -> int:
     samples_per_env = len(config.source_depths_m) * len(config.ranges_m)
 
     import ray
-    from datagen.generate import generate
+
+    from datagen.generation.generate import generate
 
     one, two, written, runs = [], [], [], []
     with tempfile.TemporaryDirectory(prefix="bench-generate-") as tmp:

@@ -1,9 +1,9 @@
-"""Inference speed of the two-step cascade (infer.localizer.Localizer) on ONE core: torch, onnxruntime, bf16, int8.
+"""Inference speed of the two-step cascade (infer.cascade.Localizer) on ONE core: torch, onnxruntime, bf16, int8.
 
 The cascade at full size: the nine models of configs/paper.yaml (Table 3), each the Table 1
 ResNet50-1D (train/resnet1d.py: layers 3, 4, 6, 3, width 64, strides 2, 1, 2, 2, 2). Speed does not
 depend on trained weights, so the bundle is synthetic: every model a randomly initialised
-train.module.Classifier, saved as a checkpoint that Classifier.load_from_checkpoint reads (checked:
+train.classifier.Classifier, saved as a checkpoint that train.bundle.load_network reads (checked:
 the loaded weights equal the saved ones), models.json entries as train.fit.bundle_entry writes
 them, ONNX files from infer.export.export (which checks onnxruntime against torch) and their int8
 versions from infer.export.quantize, calibrated on features of random spectra. One change
@@ -42,7 +42,6 @@ paper grid's; focalized on --focalize samples) on the same case-3 replicas.
 """
 import argparse
 import copy
-import dataclasses
 import datetime
 import json
 import os
@@ -61,12 +60,13 @@ from torch import nn
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from datagen.features import N_F, features  # noqa: E402
-from datagen.grids import load_config  # noqa: E402
-from train.precision import cpu_flags  # noqa: E402
-from train.resnet1d import STRIDES, TABLE1_LAYERS  # noqa: E402
-from machine import cpu_model, forward_macs, git  # noqa: E402  (bench/machine.py)
 from baselines import baselines  # noqa: E402  (bench/baselines.py)
+from machine import cpu_model, forward_macs, git  # noqa: E402  (bench/machine.py)
+
+from datagen.problem.features import N_F, features
+from datagen.problem.grids import load_config
+from train.precision import cpu_flags
+from train.resnet1d import STRIDES, TABLE1_LAYERS
 
 RESULT = ROOT / "bench" / "results" / "infer.json"
 SEED = 2019
@@ -110,16 +110,16 @@ def balance_bias(z: np.ndarray, target: np.ndarray, iters: int = 1000) -> np.nda
 def build_bundle(out: Path, models, balance: bool, freqs_hz: np.ndarray) -> dict:
     """The nine models of configs/paper.yaml, random weights, as a bundle in `out` with its ONNX files
     (fp32 and int8)."""
-    from infer.export import export, quantize
-    from train.bundle import read_bundle, write_entry
-    from train.module import Classifier
     import lightning
+
+    from infer.export import export, quantize
+    from train.bundle import load_network, read_bundle, write_entry
+    from train.classifier import Classifier
     t0 = time.perf_counter()
     facts = {"balanced_step1": balance}
     for i, spec in enumerate(models):
         torch.manual_seed(SEED + i)
-        spec_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(spec).items()}
-        model = Classifier(spec_dict, ARCHITECTURE, lr=1e-3, weight_decay=0, total_steps=1, warmup_fraction=0.01,
+        model = Classifier(spec.to_dict(), ARCHITECTURE, lr=1e-3, weight_decay=0, total_steps=1, warmup_fraction=0.01,
                            min_lr_fraction=0.01).eval()
         if spec.task == "interval" and balance:
             edges = np.asarray(spec.edges_m)
@@ -136,17 +136,14 @@ def build_bundle(out: Path, models, balance: bool, freqs_hz: np.ndarray) -> dict
         path.parent.mkdir(parents=True, exist_ok=True)
         torch.save({"state_dict": model.state_dict(), "hyper_parameters": dict(model.hparams),
                     "pytorch-lightning_version": lightning.__version__}, path)
-        loaded = Classifier.load_from_checkpoint(path, map_location="cpu")
-        if loaded.state_dict().keys() != model.state_dict().keys() or not all(
-                torch.equal(a, loaded.state_dict()[k]) for k, a in model.state_dict().items()):
-            raise RuntimeError(f"{path}: Classifier.load_from_checkpoint does not give back the saved weights")
-        classes = ({"edges_m": list(spec.edges_m)} if spec.task == "interval" else
-                   {"first_m": spec.first_m, "last_m": spec.last_m, "step_m": spec.step_m})
         write_entry(out, {
-            "name": spec.name, "task": spec.task, "interval_m": list(spec.interval_m), "n_classes": spec.n_classes,
-            "classes": classes, "features": {"n_f": N_F, "freqs_hz": freqs_hz.tolist()},
+            **spec.to_dict(), "features": {"n_f": N_F, "freqs_hz": freqs_hz.tolist()},
             "architecture": ARCHITECTURE, "parameters": sum(p.numel() for p in model.net.parameters()),
             "checkpoint": f"{spec.name}/best.ckpt", "synthetic": "random weights (bench/infer.py)"})
+        loaded = load_network(out, spec.name)  # what the cascade loads
+        if loaded.state_dict().keys() != model.net.state_dict().keys() or not all(
+                torch.equal(a, loaded.state_dict()[k]) for k, a in model.net.state_dict().items()):
+            raise RuntimeError(f"{path}: train.bundle.load_network does not give back the saved weights")
     facts["checkpoints_s"] = round(time.perf_counter() - t0, 1)
     t0 = time.perf_counter()
     export(out)
@@ -353,8 +350,9 @@ def main(argv=None) -> int:
 
 
 def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dict) -> dict:
-    from infer.localizer import Localizer
     import onnxruntime as ort
+
+    from infer.cascade import Localizer
     os.sched_setaffinity(0, {core})
     torch.set_num_threads(1)
     t0 = time.perf_counter()
@@ -366,7 +364,7 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
     rng = np.random.default_rng(SEED + 1)
     wrap = autocast_around_localize(loc_torch, spectra(rng, 4, f))
     arms = {"torch": loc_torch, "onnx": loc_onnx, "torch_bf16": bf16_localizer(loc_torch), "onnx_int8": loc_int8}
-    macs = {n: forward_macs(net.net, f) for n, net in loc_torch._nets.items()}
+    macs = {n: forward_macs(net, f) for n, net in loc_torch._nets.items()}
     cascade_macs = macs[loc_torch.step1.name] + statistics.mean(
         macs[r.name] + macs[d.name] for r, d in loc_torch.routes)
 

@@ -28,11 +28,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]  # datagen, and the oracle wrapper in tests/
 
 import pykrak_oracle as po  # noqa: E402
-from datagen.features import features  # noqa: E402
-from datagen.field import magnitudes_from_modes  # noqa: E402
-from datagen.modes import solve  # noqa: E402
-from datagen.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config  # noqa: E402
 from machine import cpu_model, git  # noqa: E402  (bench/machine.py)
+
+from datagen.physics.field import magnitudes_from_modes
+from datagen.physics.modes import solve
+from datagen.problem.features import features
+from datagen.problem.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config
 
 RESULT = ROOT / "bench" / "results" / "replicas.json"
 SEED = 2019

@@ -9,7 +9,7 @@ and optimizer state stay fp32). After --warmup steps of each, the arms alternate
 Two more arms, fp32 and bf16, with other strides (--alt-strides, default conv1 stride 1) price
 the stride choice of train/resnet1d.py. Goal: bf16 >= 1.5x fp32 on a CPU with avx512_bf16/amx_bf16.
 
-The loader (the "loader" section): samples/s of ONE slot of datagen.stream (one DataLoader worker
+The loader (the "loader" section): samples/s of ONE slot of datagen.dataset.stream (one DataLoader worker
 of one rank: one process pinned to one core, torch at 1 thread as in a DataLoader worker) streaming
 mixed batches of --batch for ResNet50-1 and ResNet50-2-2-R with the default buffer (65536) and
 open_shards (16), on a paper-like dataset of 512 environments generated here (28 training shards of
@@ -18,7 +18,7 @@ paper scale; ~20 s on 2 cores, deleted at the end) or reused with --data. Rate =
 epoch of the slot / its seconds, median of --repeats epochs after one warm-up epoch (page cache,
 imports); then workers per H100 = ceil(150,000 / rate) (the training issue's GPU goal) and workers
 for the CPU training rates of the "model" section. One more, instrumented epoch splits a batch's
-time into features (datagen.features.features on the batch's magnitudes), labels, reading (tar,
+time into features (datagen.problem.features.features on the batch's magnitudes), labels, reading (tar,
 decode, value checks, flattening, interleave), the shuffle buffer, and the rest of the loop.
 
     python bench/train.py            # writes the "model" and "loader" sections of bench/results/train.json
@@ -50,9 +50,10 @@ from torch import nn
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from train.precision import cpu_flags, cpu_precision  # noqa: E402
-from train.resnet1d import STRIDES, resnet50_1d  # noqa: E402
 from machine import cpu_model, forward_macs, git  # noqa: E402  (bench/machine.py)
+
+from train.precision import cpu_flags, cpu_precision
+from train.resnet1d import STRIDES, resnet50_1d
 
 RESULT = ROOT / "bench" / "results" / "train.json"
 F = 101
@@ -199,7 +200,7 @@ def run_model(args, steps: int, warmup: int, alt) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------
-# The loader: one slot of datagen.stream
+# The loader: one slot of datagen.dataset.stream
 
 LOADER_MODELS = ("ResNet50-1", "ResNet50-2-2-R")
 GPU_GOAL = 150_000  # samples/s per H100, the goal of the training issue
@@ -290,8 +291,8 @@ class Regions:
 
 
 def instrumented(regions: Regions):
-    """Patch the stages of datagen.stream / datagen.records with timers; returns an undo function."""
-    from datagen import records, stream
+    """Patch the stages of datagen.dataset.stream / datagen.dataset.records with timers; returns an undo function."""
+    from datagen.dataset import records, stream
     patches = [
         (stream, "features", regions.fn("features", stream.features)),
         (stream, "label", regions.fn("labels", stream.label)),
@@ -312,12 +313,12 @@ def instrumented(regions: Regions):
 
 #: what each region's exclusive time holds
 REGION_NOTES = {
-    "features": "datagen.features.features on the batch's float16 magnitudes (Eqs. 2-4, f16->f32 cast)",
-    "labels": "datagen.labels.label of the batch",
+    "features": "datagen.problem.features.features on the batch's float16 magnitudes (Eqs. 2-4, f16->f32 cast)",
+    "labels": "datagen.problem.labels.label of the batch",
     "tar": "tar headers and member bytes (tarfile, file reads, seeks over other parts' records)",
-    "decode": ".npy and JSON parsing of a record (datagen.records.decode, without the value checks)",
+    "decode": ".npy and JSON parsing of a record (datagen.dataset.records.decode, without the value checks)",
     "validate": "the strict reader's value checks: finite, magnitudes in [0, 1], norms >= 0",
-    "flatten": "record -> samples of the model's interval (datagen.reader.interval_samples)",
+    "flatten": "record -> samples of the model's interval (datagen.dataset.dataset.interval_samples)",
     "interleave": "choosing the next record among the open units",
     "buffer": "shuffle buffer: random picks, gather of the batch, refills",
     "other": "the rest of Stream.__iter__ (meta casts, Batch tuples)",
@@ -326,7 +327,7 @@ REGION_NOTES = {
 
 def epoch_seconds(root: str, plan, batch: int) -> tuple[float, float, int]:
     """(seconds, seconds to the first batch, samples) of one full epoch of slot 0."""
-    from datagen.stream import Stream
+    from datagen.dataset.stream import Stream
     t0 = time.perf_counter()
     n, first = 0, None
     for b in Stream(root, plan, 0):  # default buffer 65536, open_shards 16
@@ -343,9 +344,9 @@ def loader_worker(root: str, models, batch: int, repeats: int, core: int) -> dic
     instrumented epoch of one slot (world_size 1, 1 worker: the slot is all of a model's data) per model."""
     os.sched_setaffinity(0, {core})
     torch.set_num_threads(1)  # as torch.utils.data does in every DataLoader worker
-    from datagen.features import features
-    from datagen.reader import Dataset, interval_samples
-    from datagen.stream import EpochPlan, Stream
+    from datagen.dataset.dataset import Dataset, interval_samples
+    from datagen.dataset.stream import EpochPlan, Stream
+    from datagen.problem.features import features
     ds = Dataset(root)
     out = {}
     for model in models:
@@ -399,7 +400,7 @@ def run_loader(args, model_section: dict | None) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="bench-train-loader-"))
     try:
         root, data_facts = loader_dataset(args.data, tmp)
-        from datagen.reader import Dataset
+        from datagen.dataset.dataset import Dataset
         ds = Dataset(root)
         rows = ds.shard_rows()
         core = sorted(os.sched_getaffinity(0))[-1]
@@ -422,11 +423,11 @@ def run_loader(args, model_section: dict | None) -> dict:
                            **{f"cpu_training_{p}": round(v / rate, 5) for p, v in cpu_rates.items()}}
     rec = ds.info
     result = {
-        "benchmark": "datagen.stream, one slot (one DataLoader worker of one rank): samples/s of a full epoch "
+        "benchmark": "datagen.dataset.stream, one slot (one DataLoader worker of one rank): samples/s of a full epoch "
                      "of mixed batches, one process pinned to one core",
         "statistic": f"samples of the slot's epoch / median epoch seconds of {args.repeats} epochs, after one "
                      "warm-up epoch (page cache, imports); world_size 1, workers 1 (the slot holds all of a "
-                     "model's shards, split in parts by datagen.stream.split_units)",
+                     "model's shards, split in parts by datagen.dataset.stream.split_units)",
         "models": per_model,
         "gpu_goal_samples_per_s": GPU_GOAL,
         "cpu_training_samples_per_s": cpu_rates or None,

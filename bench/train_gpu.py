@@ -20,8 +20,8 @@ samples/s.
 import argparse
 import datetime
 import json
-import platform
 import os
+import platform
 import statistics
 import sys
 import threading
@@ -34,8 +34,9 @@ from torch import nn
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from train.resnet1d import STRIDES, resnet1d, resnet50_1d  # noqa: E402
 from machine import git  # noqa: E402  (bench/machine.py)
+
+from train.resnet1d import STRIDES, resnet1d, resnet50_1d
 
 F = 101
 SEED = 2019

@@ -1,3 +1,3 @@
-from .cli import main
+from datagen.cli import main
 
 raise SystemExit(main())

@@ -49,13 +49,26 @@ def ece(probs: np.ndarray, y: np.ndarray, bins: int = ECE_BINS) -> float:
 def calibrate(localizer, dataset) -> dict:
     """Fit every model's temperature on the validation set; returns name -> {temperature, nll and
     ece before and after} (the caller writes the temperatures into the bundle)."""
-    from train.data import validation_tensors
+    from datagen.dataset.dataset import validation_arrays
     out = {}
     for name, spec in localizer.specs.items():
-        x, y, _ = (t.numpy() for t in validation_tensors(dataset, spec).tensors)
+        x, y, _ = validation_arrays(dataset, spec)
         logits = localizer.logits(name, x)
         t = fit_temperature(logits, y)
         out[name] = {"temperature": t, "nll_before": nll(logits, y), "nll_after": nll(logits, y, t),
                      "ece_before": ece(softmax(logits), y), "ece_after": ece(softmax(logits / t), y),
                      "samples": int(len(y))}
     return out
+
+
+def calibrate_bundle(models, data) -> dict:
+    """Fit every model's temperature on data's validation set and store it in the bundle (models.json
+    `temperature` and `calibration`); returns name -> the statistics of `calibrate`."""
+    from datagen.dataset.dataset import Dataset
+    from infer.cascade import Localizer
+    from train.bundle import read_bundle, write_entry
+    stats = calibrate(Localizer(models), Dataset(data))
+    entries = read_bundle(models)
+    for name, s in stats.items():
+        write_entry(models, {**entries[name], "temperature": s["temperature"], "calibration": s})
+    return stats

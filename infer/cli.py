@@ -1,14 +1,15 @@
-"""`python -m infer COMMAND`: in the command convention of datagen and train (datagen.cli.run_commands)."""
+"""`python -m infer COMMAND`: the command table (infer.commands, the convention of datagen.common.cli)."""
 from __future__ import annotations
 
-from datagen.cli import run_commands
+from datagen.common.cli import run_commands
+from infer.commands import calibrate, evaluate, export, localize, trial
 
 COMMANDS = {
-    "localize": ("infer.localize", "range and depth, with 90% credible intervals, of spectra in a .npy (JSON + CSV)"),
-    "calibrate": ("infer.calibrate", "fit each model's temperature on the validation set; store it in the bundle"),
-    "evaluate": ("infer.evaluate", "the paper's tests (Figs. 7-10, 13) on a dataset's evaluation sets: metrics.json, PNGs"),
-    "trial": ("infer.trial", "a synthetic replay of the sea experiment (Sec. IV): .wav, front end, cascade, Figs. 12-13"),
-    "export": ("infer.export", "write the bundle's models as ONNX for onnxruntime (same answers as torch, tested)"),
+    "localize": (localize, "range and depth, with 90% credible intervals, of spectra in a .npy (JSON + CSV)"),
+    "calibrate": (calibrate, "fit each model's temperature on the validation set; store it in the bundle"),
+    "evaluate": (evaluate, "the paper's tests (Figs. 7-10, 13) on a dataset's evaluation sets: metrics.json, PNGs"),
+    "trial": (trial, "a synthetic replay of the sea experiment (Sec. IV): .wav, front end, cascade, Figs. 12-13"),
+    "export": (export, "write the bundle's models as ONNX for onnxruntime (same answers as torch, tested)"),
 }
 
 

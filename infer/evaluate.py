@@ -1,6 +1,6 @@
 """`python -m infer evaluate --models runs/ --data DIR --out report/`: the paper's tests (Sec. III D).
 
-On the evaluation sets that `datagen generate` writes (datagen.evalsets), with the bundle's models:
+On the evaluation sets that `datagen generate` writes (datagen.generation.evalsets), with the bundle's models:
 
 - Fig. 7: ResNet50-1 on cases 1-4, 1-20 km every 0.2 km at 12 m: accuracy (Eq. 9);
 - Fig. 8: ResNet50-2-2-R on 4-11 km at 12 m and ResNet50-2-2-D at 6, 8, 10 km over all depths:
@@ -21,33 +21,17 @@ numbers beside the paper's (infer/paper.py).
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import ConfigError
+from datagen.common.errors import ConfigError
+from datagen.common.files import write_json, write_text
+from infer.paper import CASES, PAPER
 
-from .paper import PAPER
-
-CASES = ("case1", "case2", "case3", "case4")
 RANGE_MODEL, DEPTH_MODEL = "ResNet50-2-2-R", "ResNet50-2-2-D"
-
-
-def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle: a runs directory with models.json (python -m train all)")
-    p.add_argument("--data", required=True, help="the dataset with its evaluation sets (python -m datagen generate)")
-    p.add_argument("--out", required=True, help="report directory: metrics.json, README.md, PNGs")
-    p.add_argument("--backend", choices=("torch", "onnx", "onnx-int8"), default="torch")
-    p.add_argument("--compare", default=None, metavar="BUNDLE",
-                   help="a second bundle (e.g. noise-augmented models) whose SNR curves Fig. 10 shows beside; "
-                        "it needs only ResNet50-1 and the ResNet50-2-2 pair")
-    p.add_argument("--baseline", choices=("mfp",), default=None, help="also run the matched-field baselines (infer.mfp)")
-    p.add_argument("--replicas", default=None, help="--baseline mfp: the replica database (default: --data's training shards)")
-    p.add_argument("--focalize", type=int, default=1, metavar="N",
-                   help="--baseline mfp: focalized MFP on N samples per case (default 1; about 30 s each)")
 
 
 def part(dataset, set_name: str, name: str):
@@ -63,9 +47,9 @@ def part(dataset, set_name: str, name: str):
 
 def step_tests(loc, dataset, set_name: str) -> dict:
     """Fig. 7 and 8 on one set: step-1 accuracy, ResNet50-2-2-R and -D MAE, with the predictions."""
-    from datagen.features import features
-    from datagen.labels import label
-    from .localizer import class_values
+    from datagen.problem.features import features
+    from datagen.problem.labels import label
+    from infer.cascade import class_values
     s1 = loc.step1
     mag, r, _ = part(dataset, set_name, "step1")
     pred1 = loc.probs(s1.name, features(mag, loc.n_f)).argmax(1)
@@ -110,8 +94,8 @@ MFP_PARTS = (("step1", "step1"), ("step2-range", "range"), ("step2-depth", "dept
 def mfp_tests(loc, ds, replicas, sets: list[str], focalize_n: int) -> dict:
     """The baselines on every part of every set: one exhaustive pass over the replicas for all of
     them, then focalization on focalize_n samples of each case's step-1 line."""
-    from datagen.labels import label
-    from .mfp import Space, exhaustive, focalize
+    from datagen.problem.labels import label
+    from infer.mfp import Space, exhaustive, focalize
     parts = [(s, name, key, *part(ds, s, name)) for s in sets for name, key in MFP_PARTS]
     found = exhaustive(replicas, np.concatenate([p[3] for p in parts]), loc.n_f)
     per = found.seconds / found.range_m.size
@@ -153,10 +137,17 @@ def mfp_tests(loc, ds, replicas, sets: list[str], focalize_n: int) -> dict:
 
 def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=None, replicas=None,
              focalize_n: int = 1) -> dict:
-    from datagen.reader import Dataset
-    from .calibration import calibrate
-    from .figures import draw_all
-    from .localizer import Localizer
+    """The paper's tests on data's evaluation sets into OUT (metrics.json, README.md, figures); returns
+    the metrics. baseline "mfp": the matched-field baselines beside, over replicas (default: data's
+    training shards), focalized on focalize_n samples per case."""
+    if baseline not in (None, "mfp"):
+        raise ConfigError("--baseline", baseline, "mfp, or none")
+    if focalize_n < 0:
+        raise ConfigError("--focalize", focalize_n, "an integer >= 0 (samples per case)")
+    from datagen.dataset.dataset import Dataset
+    from infer.calibration import calibrate
+    from infer.cascade import Localizer
+    from infer.figures import draw_all
     loc = Localizer(models, backend)
     ds = Dataset(data)
     missing = [n for n in ("validation", *CASES) if not ds.has_eval(n)]
@@ -186,8 +177,8 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
         m["baseline"] = mfp_tests(loc, ds, Dataset(replicas) if replicas else ds, sets, focalize_n)
     m["calibration"] = calibrate(loc, ds)
     m["figures"] = draw_all(m, out)
-    (out / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
-    (out / "README.md").write_text(report_markdown(m))
+    write_json(out / "metrics.json", m)
+    write_text(out / "README.md", report_markdown(m))
     print(f"evaluate: {out / 'metrics.json'}, {out / 'README.md'}, {len(m['figures'])} figures", file=sys.stderr)
     return m
 
@@ -249,10 +240,3 @@ def report_markdown(m: dict) -> str:
             + "\n".join(snr) + "\n".join(base) + "\n\n## Calibration (validation set)\n\n" + "\n".join(cal) + f"\n\n## Figures\n\n{figs}\n")
 
 
-def run(args) -> int:
-    if args.focalize < 0:
-        raise ConfigError("--focalize", args.focalize, "an integer >= 0 (samples per case)")
-    if args.baseline is None and (args.replicas or args.focalize != 1):
-        raise ConfigError("--replicas/--focalize", args.replicas or args.focalize, "given with --baseline mfp")
-    evaluate(args.models, args.data, args.out, args.backend, args.compare, args.baseline, args.replicas, args.focalize)
-    return 0

@@ -6,7 +6,7 @@ before it is kept. `Localizer(..., backend="onnx")` then runs on onnxruntime.
 --quantize int8 also writes OUT/onnx-int8/<name>.onnx (`Localizer(..., backend="onnx-int8")`):
 onnxruntime static quantization of the fp32 file, QDQ format, int8 weights per output channel and
 uint8 activations per tensor, their ranges the min and max seen on real features: the validation
-set of --data (train.data.validation_tensors, each model's interval, Eqs. 2-4). The first
+set of --data (datagen.dataset.dataset.validation_arrays, each model's interval, Eqs. 2-4). The first
 convolution and the final fully connected layer stay fp32. OUT/onnx-int8/check.json records, per
 model and on those same validation features, the fraction of samples whose argmax class int8 and
 fp32 agree on and both validation accuracies.
@@ -17,21 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import ConfigError
+from datagen.common.errors import ConfigError
 
 INT8 = "onnx-int8"  # OUT/onnx-int8/: the int8 files and check.json
 CHECK = "check.json"
 BATCH = 256  # samples per calibration / check batch
-
-
-def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
-    p.add_argument("--format", choices=("onnx",), default="onnx")
-    p.add_argument("--quantize", choices=("int8",), default=None,
-                   help="also write OUT/onnx-int8/ (static int8, calibrated on --data's validation set) and its "
-                        "check against fp32, OUT/onnx-int8/check.json")
-    p.add_argument("--data", default=None, help="with --quantize: the dataset (python -m datagen generate) whose "
-                                                "validation set calibrates and checks the int8 models")
 
 
 def bundle_models(bundle) -> dict:
@@ -45,14 +35,15 @@ def bundle_models(bundle) -> dict:
 def export(bundle) -> list[Path]:
     import onnxruntime as ort
     import torch
-    from datagen.atomic import atomic_path
-    from train.bundle import load_model
+
+    from datagen.common.files import atomic_path
+    from train.bundle import load_network
     models = bundle_models(bundle)
     out = Path(bundle) / "onnx"
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for name, entry in models.items():
-        net = load_model(bundle, name).net.eval()
+        net = load_network(bundle, name)
         f = len(entry["features"]["freqs_hz"])
         x = torch.rand(7, f)
         batch = torch.export.Dim("batch", min=1, max=1 << 20)
@@ -74,9 +65,8 @@ def export(bundle) -> list[Path]:
 def validation_features(bundle, data) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """name -> (features (N, F) float32, true class (N,)) of the dataset's validation samples inside
     each model's interval, the model's class grid from the bundle."""
-    from datagen.reader import Dataset
-    from train.data import validation_tensors
-    from .localizer import spec_of
+    from datagen.dataset.dataset import Dataset, validation_arrays
+    from train.bundle import spec_of
     models = bundle_models(bundle)
     ds = Dataset(data)
     if not ds.has_eval("validation"):
@@ -85,7 +75,7 @@ def validation_features(bundle, data) -> dict[str, tuple[np.ndarray, np.ndarray]
         raise ConfigError("--data", str(data), "a dataset of the bundle's frequencies")
     out = {}
     for name, entry in models.items():
-        x, y, _ = (t.numpy() for t in validation_tensors(ds, spec_of(entry)).tensors)
+        x, y, _ = validation_arrays(ds, spec_of(entry))
         out[name] = (x, y)
     return out
 
@@ -115,7 +105,13 @@ def fp32_nodes(model_path: Path) -> list[str]:
 def quantize_one(src: Path, dst: Path, x: np.ndarray) -> None:
     """dst: src statically quantized to int8 (QDQ), activation ranges calibrated on features x (N, F)."""
     import tempfile
-    from onnxruntime.quantization import CalibrationMethod, QuantFormat, QuantType, quantize_static
+
+    from onnxruntime.quantization import (
+        CalibrationMethod,
+        QuantFormat,
+        QuantType,
+        quantize_static,
+    )
     from onnxruntime.quantization.shape_inference import quant_pre_process
     with tempfile.TemporaryDirectory(prefix="quant-") as d:
         pre = Path(d) / "pre.onnx"  # shapes inferred, graph optimized: what the quantizer expects
@@ -155,8 +151,8 @@ def quantize(bundle, calibration: dict[str, tuple[np.ndarray, np.ndarray | None]
     calibration[name] = (features (N, F), true classes (N,) or None), and OUT/onnx-int8/check.json
     (the agreement on those features; `source` says what they are)."""
     import onnxruntime as ort
-    from datagen.atomic import atomic_path
-    from datagen.manifest import write_json
+
+    from datagen.common.files import atomic_path, write_json
     models = bundle_models(bundle)
     out = Path(bundle) / INT8
     out.mkdir(parents=True, exist_ok=True)
@@ -182,11 +178,16 @@ def quantize(bundle, calibration: dict[str, tuple[np.ndarray, np.ndarray | None]
     return written
 
 
-def run(args) -> int:
-    if args.quantize and not args.data:  # before any work
+def export_bundle(bundle, quantize_to: str | None = None, data=None) -> list[Path]:
+    """OUT/onnx/ for every model of the bundle and, with quantize_to "int8", OUT/onnx-int8/ calibrated
+    on data's validation set; returns the files written."""
+    if quantize_to not in (None, "int8"):
+        raise ConfigError("--quantize", quantize_to, "int8, or none")
+    if quantize_to and not data:  # before any work
         raise ConfigError("--data", None, "a dataset whose validation set calibrates --quantize int8")
-    calibration = validation_features(args.models, args.data) if args.quantize else None
-    export(args.models)
+    calibration = validation_features(bundle, data) if quantize_to else None
+    written = export(bundle)
     if calibration:
-        quantize(args.models, calibration, f"the validation set of {args.data} (train.data.validation_tensors)")
-    return 0
+        written += quantize(bundle, calibration, f"the validation set of {data} "
+                                                 f"(datagen.dataset.dataset.validation_arrays)")
+    return written

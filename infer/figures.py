@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-CASES = ("case1", "case2", "case3", "case4")
+from infer.paper import CASES
 
 
 def _plt():

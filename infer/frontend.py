@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import ConfigError
+from datagen.common.errors import ConfigError
 
 SAMPLE_RATE_HZ = 6000.0  # the paper's recording
 PULSE_S = 2.0  # the paper's window: 12,000 samples at 6 kHz

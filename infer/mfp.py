@@ -12,7 +12,7 @@ replica proportional to the measurement, 1 for an orthogonal one.
   as a running maximum, so memory stays at one record's replicas.
 - `focalize`: focalized MFP as SAGA runs it, over the ten parameters it searched (the eight
   environment parameters of Table 2 plus source range and depth), with
-  scipy.optimize.differential_evolution driving the normal-mode engine (datagen.modes, datagen.field):
+  scipy.optimize.differential_evolution driving the normal-mode engine (datagen.physics.modes, datagen.physics.field):
   every candidate is one mode solve at the measurement's frequencies. `x0` may start it from the
   exhaustive search's best replica (Space.start). Bounds (Space.bounds): the config's grid span where Table 2
   varies a parameter; where it fixes one (basement density and attenuation), the span of that value
@@ -26,9 +26,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.errors import ConfigError
-from datagen.features import N_F, features
-from datagen.grids import GRID_PARAMETERS, EnvironmentGrid
+from datagen.common.errors import ConfigError
+from datagen.common.progress import Throttle
+from datagen.problem.features import N_F, features
+from datagen.problem.grids import GRID_PARAMETERS, EnvironmentGrid
 
 ENV_FIELDS = tuple(name for _, _, name in GRID_PARAMETERS)
 #: the ten parameters SAGA searched (Sec. IV), in the order of the search vector
@@ -80,6 +81,7 @@ def best_matches(mags, replicas, n_f: int = N_F, progress: bool = True) -> Match
     """The best of `replicas` for each sample: an iterable of (magnitudes (Z, R, F), ranges_m (R,),
     depths_m (Z,), environment index) blocks, with (done, total) progress marks between them."""
     t0 = time.perf_counter()
+    throttle = Throttle()
     p = unit_rows(features(np.asarray(mags), n_f))
     n = len(p)
     best = np.full(n, -1.0, np.float32)
@@ -87,7 +89,7 @@ def best_matches(mags, replicas, n_f: int = N_F, progress: bool = True) -> Match
     seen = 0
     for block in replicas:
         if len(block) == 2:
-            if progress:
+            if progress and throttle.due(final=block[0] == block[1]):
                 (done, total), dt = block, time.perf_counter() - t0
                 print(f"mfp exhaustive: {done}/{total}, {seen:,} replicas x {n} samples, "
                       f"{seen * n / max(dt, 1e-9):,.0f} pairs/s, ETA {dt / done * (total - done):.0f} s",
@@ -127,8 +129,8 @@ class Space:
 
     @classmethod
     def of_dataset(cls, info: dict) -> "Space":
-        """From a dataset's dataset.json (datagen.manifest.read_dataset)."""
-        from datagen.environment import Environment
+        """From a dataset's dataset.json (datagen.dataset.manifest.read_dataset)."""
+        from datagen.physics.environment import Environment
         envs = tuple(Environment.from_dict(e) for e in info["eval_environments"].values())
         return cls(EnvironmentGrid(info["grid_axes"], info["fixed"]), envs, np.asarray(info["freqs_hz"]),
                    np.asarray(info["ranges_m"]), np.asarray(info["source_depths_m"]))
@@ -153,9 +155,9 @@ class Space:
 def replica(theta, fixed: dict, freqs_hz, n_f: int = N_F) -> np.ndarray | None:
     """Features (F,) of the field for one parameter vector (PARAMETERS order), or None where the
     vector is no valid waveguide (a source below the water, say)."""
-    from datagen.environment import Environment
-    from datagen.field import pressure_from_modes
-    from datagen.modes import solve
+    from datagen.physics.environment import Environment
+    from datagen.physics.field import pressure_from_modes
+    from datagen.physics.modes import solve
     env_params = dict(zip(ENV_FIELDS, map(float, theta[:len(ENV_FIELDS)])))
     r, z = float(theta[-2]), float(theta[-1])
     if not 0 < z < env_params["water_depth_m"] or r <= 0:

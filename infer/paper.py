@@ -17,3 +17,7 @@ PAPER = {
         "fraction_depth_error_below_10_m_percent": {"deep_learning": 83.8, "saga_focalized_mfp": 87.5},
     },
 }
+
+
+#: the test environments of Table 4, as the grid configs name them
+CASES = ("case1", "case2", "case3", "case4")

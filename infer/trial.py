@@ -11,8 +11,8 @@ The experiment as the paper describes it, and what stands in where it gives no n
   replicas assume) whose depth drifts pulse to pulse (a reflected random walk, 0.25 m per pulse);
 - the seabed: one draw, uniform within the search bounds (infer.mfp.Space.bounds: Table 2's span),
   so almost surely not a grid point (checked); water column as the grid's (isovelocity 1480 m/s);
-- the source spectrum varies pulse to pulse (datagen.observation.random_spectra, Sec. III D 3's family);
-- noise grows with range: the in-band SNR of each pulse (Eq. 13 in datagen.observation's reading)
+- the source spectrum varies pulse to pulse (datagen.problem.observation.random_spectra, Sec. III D 3's family);
+- noise grows with range: the in-band SNR of each pulse (Eq. 13 in datagen.problem.observation's reading)
   falls linearly from --snr-near to --snr-far dB over the track. The noise is stationary white
   Gaussian (unit variance) and each pulse is scaled to its SNR, as a steady ambient noise and a
   pulse weakening with range would give.
@@ -30,7 +30,6 @@ focalized on --focalize of them.
 from __future__ import annotations
 
 import csv
-import json
 import sys
 import time
 from dataclasses import dataclass
@@ -38,12 +37,12 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.errors import ConfigError, check_range
-from datagen.features import features
-
-from . import frontend
-from .localizer import BACKENDS
-from .paper import PAPER
+from datagen.common.errors import ConfigError, check_range
+from datagen.common.files import write_json, write_text
+from datagen.common.progress import Throttle
+from datagen.problem.features import features
+from infer import frontend
+from infer.paper import PAPER
 
 PULSES, FIRST_LEG, PAUSE_S, INTERVAL_S = 80, 47, 600.0, 64.0  # 47 in 50 min, 10 min off, 33 in 35 min
 TRACK_M = (3000.0, 16000.0)
@@ -68,21 +67,6 @@ class Truth:
     seabed: dict  # Environment field -> value
 
 
-def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
-    p.add_argument("--out", required=True, help="trial directory: trial.wav, truth.csv, metrics.json, PNGs")
-    p.add_argument("--seed", type=int, default=SEED, help=f"everything random in the trial (default {SEED})")
-    p.add_argument("--pulses", type=int, default=PULSES, help=f"pulses (default {PULSES}: the paper's)")
-    p.add_argument("--interval-s", type=float, default=INTERVAL_S, help=f"s between pulses (default {INTERVAL_S:g})")
-    p.add_argument("--snr-near", type=float, default=SNR_DB[0], help=f"in-band SNR (dB, Eq. 13) at 3 km (default {SNR_DB[0]:g})")
-    p.add_argument("--snr-far", type=float, default=SNR_DB[1], help=f"in-band SNR (dB) at 16 km (default {SNR_DB[1]:g})")
-    p.add_argument("--backend", choices=BACKENDS, default="torch")
-    p.add_argument("--baseline", choices=("mfp",), default=None, help="also localize with the matched-field baselines")
-    p.add_argument("--data", default=None, help="with --baseline mfp: the dataset whose training shards are the replicas")
-    p.add_argument("--focalize", type=int, default=4, metavar="N",
-                   help="with --baseline mfp: focalized MFP on N pulses spread over the track (default 4; about a minute each here)")
-
-
 def schedule(n: int, interval_s: float) -> np.ndarray:
     """Emission times (s): the paper's two legs when there are more than FIRST_LEG pulses."""
     i = np.arange(n)
@@ -90,7 +74,7 @@ def schedule(n: int, interval_s: float) -> np.ndarray:
 
 
 def draw_truth(space, n: int, interval_s: float, snr_db, rng) -> Truth:
-    from .mfp import ENV_FIELDS
+    from infer.mfp import ENV_FIELDS
     t = schedule(n, interval_s)
     frac = (t - t[0]) / max(t[-1] - t[0], 1e-9)
     r = TRACK_M[0] + frac * (TRACK_M[1] - TRACK_M[0])
@@ -118,9 +102,9 @@ def synthesis_grid() -> tuple[np.ndarray, np.ndarray]:
 def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_RATE_HZ):
     """(the recording: float64 samples at fs_hz, every pulse of `truth` plus the noise; the noiseless
     in-band spectrum |A| (P, F) at freqs_hz the front end should measure of each pulse, up to scale)."""
-    from datagen.environment import Environment
-    from datagen.field import pressure
-    from datagen.observation import random_spectra
+    from datagen.physics.environment import Environment
+    from datagen.physics.field import pressure
+    from datagen.problem.observation import random_spectra
     f, taper = synthesis_grid()
     n_syn, n_win = int(SYNTH_S * fs_hz), int(frontend.PULSE_S * fs_hz)
     bulk = truth.range_m / BULK_SPEED_M_S
@@ -129,7 +113,7 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
     spectra = random_spectra(f, len(truth.range_m), rng)
     on_grid = np.isin(f, np.asarray(freqs_hz, float))
     clean = np.empty((len(truth.range_m), on_grid.sum()))
-    t0 = time.perf_counter()
+    t0, throttle = time.perf_counter(), Throttle()
     for i in range(len(truth.range_m)):
         env = Environment(water_depth_m=truth.water_depth_m[i], **truth.seabed, **space.grid.fixed)
         h = pressure(env, f, [truth.depth_m[i]], [truth.range_m[i]])[0, 0].astype(np.complex128)
@@ -141,7 +125,7 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
         a *= np.sqrt(10 ** (truth.snr_db[i] / 10) * on_grid.sum() * 4 / n_win / np.sum(band ** 2))
         start = int(round((truth.emission_s[i] + bulk[i]) * fs_hz))
         x[start:start + n_syn] += frontend.synthesize(f, a, fs_hz, n_syn)
-        if (i + 1) % 10 == 0 or i + 1 == len(truth.range_m):
+        if throttle.due(final=i + 1 == len(truth.range_m)):
             dt = time.perf_counter() - t0
             print(f"trial: {i + 1}/{len(truth.range_m)} pulses, {(i + 1) / dt:.1f} pulses/s, "
                   f"ETA {dt / (i + 1) * (len(truth.range_m) - i - 1):.0f} s", file=sys.stderr, flush=True)
@@ -150,7 +134,8 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
 
 def write_wav(path: Path, x: np.ndarray, fs_hz: float):
     from scipy.io import wavfile
-    from datagen.atomic import atomic_path
+
+    from datagen.common.files import atomic_path
     pcm = np.round(x / np.abs(x).max() * 0.5 * np.iinfo(np.int16).max).astype(np.int16)
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         wavfile.write(f, int(fs_hz), pcm)
@@ -174,33 +159,41 @@ def scores(range_km, depth_m, truth: Truth, idx) -> dict:
             "range_errors_km": re.tolist(), "depth_errors_m": de.tolist(), "pulses": np.asarray(idx).tolist()}
 
 
-def check_args(args):
-    check_range("--pulses", args.pulses, 1, 10_000, unit="pulses")
-    check_range("--interval-s", args.interval_s, 2 * frontend.PULSE_S + SYNTH_S, 3600, unit="s (pulses must not overlap)")
-    for name in ("snr_near", "snr_far"):
-        check_range(f"--{name.replace('_', '-')}", getattr(args, name), -20, 80, unit="dB")
-    if args.baseline and not args.data:
+def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focalize: int):
+    check_range("--pulses", pulses, 1, 10_000, unit="pulses")
+    check_range("--interval-s", interval_s, 2 * frontend.PULSE_S + SYNTH_S, 3600, unit="s (pulses must not overlap)")
+    for name, v in zip(("--snr-near", "--snr-far"), snr_db):
+        check_range(name, v, -20, 80, unit="dB")
+    if baseline not in (None, "mfp"):
+        raise ConfigError("--baseline", baseline, "mfp, or none")
+    if baseline and not data:
         raise ConfigError("--data", None, "a dataset (its training shards are the replicas) for --baseline mfp")
-    check_range("--focalize", args.focalize, 0, args.pulses, unit="pulses")
+    check_range("--focalize", focalize, 0, pulses, unit="pulses")
 
 
-def run(args) -> int:
-    from datagen.grids import load_config
-    from .localizer import Localizer
-    from .mfp import Space
-    check_args(args)
-    loc = Localizer(args.models, args.backend)
+def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: float = INTERVAL_S,
+              snr_db: tuple[float, float] = SNR_DB, backend: str = "torch", baseline: str | None = None, data=None,
+              focalize: int = 4) -> dict:
+    """The synthetic sea trial into OUT (trial.wav, truth.csv, trial.csv, metrics.json, README.md, the
+    figures); returns the metrics. snr_db: the in-band SNR at the track's near and far ends; baseline
+    "mfp" also localizes with the matched-field baselines over data's training shards (focalized on
+    `focalize` pulses)."""
+    from datagen.problem.grids import load_config
+    from infer.cascade import Localizer
+    from infer.mfp import Space
+    check_settings(pulses, interval_s, snr_db, baseline, data, focalize)
+    loc = Localizer(models, backend)
     ds = None
-    if args.baseline:
-        from datagen.reader import Dataset
-        ds = Dataset(args.data)
+    if baseline:
+        from datagen.dataset.dataset import Dataset
+        ds = Dataset(data)
         if not np.allclose(ds.freqs_hz, loc.freqs_hz):
-            raise ConfigError("--data", args.data, "a dataset of the bundle's frequencies")
+            raise ConfigError("--data", data, "a dataset of the bundle's frequencies")
     space = Space.of_dataset(ds.info) if ds else Space.of_config(load_config("paper"))
-    out = Path(args.out)
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rng = np.random.default_rng(args.seed)
-    truth = draw_truth(space, args.pulses, args.interval_s, (args.snr_near, args.snr_far), rng)
+    rng = np.random.default_rng(seed)
+    truth = draw_truth(space, pulses, interval_s, snr_db, rng)
     if all(np.isclose(space.grid.axes[k], v).any() for k, v in truth.seabed.items()):
         raise RuntimeError("the trial's seabed fell on a grid point; draw another seed")
     x, clean = simulate(space, truth, loc.freqs_hz, rng)
@@ -208,22 +201,22 @@ def run(args) -> int:
     write_truth(out / "truth.csv", truth)
     print(f"trial: {out / 'trial.wav'} ({len(x) / frontend.SAMPLE_RATE_HZ / 60:.1f} min at "
           f"{frontend.SAMPLE_RATE_HZ:g} Hz), {out / 'truth.csv'}", file=sys.stderr)
-    m = localize_trial(out / "trial.wav", loc, truth, clean, ds, space, args.focalize)
-    m.update(seed=args.seed, seabed=truth.seabed, water_depth_m=[float(truth.water_depth_m.min()), float(truth.water_depth_m.max())],
-             snr_db=[args.snr_near, args.snr_far], paper=PAPER["sea_experiment"], bundle=str(args.models))
-    from .figures import trial_figures
+    m = localize_trial(out / "trial.wav", loc, truth, clean, ds, space, focalize)
+    m.update(seed=seed, seabed=truth.seabed, water_depth_m=[float(truth.water_depth_m.min()), float(truth.water_depth_m.max())],
+             snr_db=list(snr_db), paper=PAPER["sea_experiment"], bundle=str(models))
+    from infer.figures import trial_figures
     m["figures"] = trial_figures(m, truth, out)
-    (out / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
-    (out / "README.md").write_text(trial_markdown(m))
+    write_json(out / "metrics.json", m)
+    write_text(out / "README.md", trial_markdown(m))
     print(f"trial: {out / 'metrics.json'}, {out / 'README.md'}, {', '.join(m['figures'])}", file=sys.stderr)
-    return 0
+    return m
 
 
 def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: int) -> dict:
     """Front end + cascade (+ baselines) on the written recording, scored against truth. `frontend_phi`:
     Eq. 14 between each measured pulse and its noiseless spectrum (clean), what the front end and the
     noise leave of the match before any model sees it."""
-    from .mfp import bartlett
+    from infer.mfp import bartlett
     x, fs, full = frontend.read_recording(wav)
     pulses = frontend.pulses(x, fs, loc.freqs_hz, full_scale=full)
     idx = match(pulses.onset_s, truth)
@@ -236,7 +229,7 @@ def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: i
          "frontend_phi": {"median": float(np.median(phi)), "max": float(phi.max()), "per_pulse": phi.round(5).tolist()},
          "cascade": {**scores(est.range_km, est.depth_m, truth, idx[keep]), "seconds_per_pulse": cascade_s / keep.sum()}}
     if ds is not None:
-        from .mfp import exhaustive, focalize
+        from infer.mfp import exhaustive, focalize
         mags = np.abs(pulses.spectra[keep])
         ex = exhaustive(ds, mags, loc.n_f)
         m["mfp_exhaustive"] = {**scores(ex.range_m / 1e3, ex.depth_m, truth, idx[keep]),
@@ -253,7 +246,7 @@ def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: i
 
 
 def write_truth(path: Path, truth: Truth):
-    from datagen.atomic import atomic_path
+    from datagen.common.files import atomic_path
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["pulse", "emission_s", "range_km", "depth_m", "water_depth_m", "snr_db"])
@@ -263,7 +256,7 @@ def write_truth(path: Path, truth: Truth):
 
 
 def write_estimates(path: Path, m: dict, truth: Truth):
-    from datagen.atomic import atomic_path
+    from datagen.common.files import atomic_path
     methods = [k for k in ("cascade", "mfp_exhaustive", "mfp_focalized") if k in m]
     by = {k: dict(zip(m[k]["pulses"], zip(m[k]["range_km"], m[k]["depth_m"]))) for k in methods}
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:

@@ -1,10 +1,11 @@
 """`python -m oceanloc COMMAND`: the main job, in the command convention of datagen and train."""
 from __future__ import annotations
 
-from datagen.cli import run_commands
+from datagen.common.cli import run_commands
+from oceanloc.commands import run
 
 COMMANDS = {
-    "run": ("oceanloc.run", "the whole chain on a grid: generate and verify its dataset on Ray, train, calibrate, evaluate"),
+    "run": (run, "the whole chain on a grid: generate and verify its dataset on Ray, train, calibrate, evaluate"),
 }
 
 

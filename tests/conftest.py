@@ -57,8 +57,8 @@ def ray_local():
 
 @pytest.fixture(scope="session")
 def tiny_dataset(ray_local, tmp_path_factory):
-    from datagen.generate import generate
-    from datagen.grids import load_config
+    from datagen.generation.generate import generate
+    from datagen.problem.grids import load_config
     root = tmp_path_factory.mktemp("tiny") / "data"
     summary = generate(load_config(ROOT / "configs" / "tiny.yaml"), root)
     return root, summary
@@ -99,10 +99,10 @@ def tar_members(path) -> list[tuple[str, dict]]:
 
 
 def rewrite(root: Path, rel: str, members_of) -> None:
-    from datagen.manifest import SHARD_SCHEMA, SHARDS, read_shards
-
     """Rewrite shard rel with members_of(key, members) -> list of (name, bytes or TarInfo extras),
     and fix its manifest row (size, sha256), as a buggy or hostile writer would."""
+    from datagen.dataset.manifest import SHARD_SCHEMA, SHARDS, read_shards
+
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.USTAR_FORMAT) as tar:
         for key, members in tar_members(root / rel):

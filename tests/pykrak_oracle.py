@@ -19,7 +19,7 @@ against the closed-form ideal waveguide and its image sum, test_oracle_basement_
   far-field Hankel form with sqrt(Re k) (KRAKEN: sqrt(k); the two differ by Im k / (2 Re k) per
   mode, < 1e-3 here). KRAKEN FIELD's factor i sqrt(2 pi) exp(i pi/4) over pykrak's
   conj(i exp(-i pi/4) / sqrt(8 pi)) is exactly -4 pi: p = -4 pi G, TL = -20 log10 |p| dB re 1 m.
-  `oracle_field` returns that KRAKEN normalization, as datagen.field.pressure does.
+  `oracle_field` returns that KRAKEN normalization, as datagen.physics.field.pressure does.
 
 Pitfalls of pykrak 3.0.1 handled here (each measured):
 - it calls np.trapz, which numpy 2.4 removed;
@@ -75,7 +75,7 @@ def mesh_points(layers, freq_hz: float, points_per_wavelength: float) -> list[in
 
 def pykrak_env(layers, basement_speed_m_s, basement_density_g_cm3, basement_attenuation_db_wl,
                top_density_g_cm3=0.0) -> FluidEnv:
-    """pykrak FluidEnv for fluid `layers` (datagen.environment.Layer-like), pressure-release top.
+    """pykrak FluidEnv for fluid `layers` (datagen.physics.environment.Layer-like), pressure-release top.
 
     A basement density of 0 makes the bottom pressure-release too (pykrak's convention).
     """
@@ -129,7 +129,7 @@ def near_cutoff(env, freq_hz: float, k, margin: float = CUTOFF_MARGIN) -> np.nda
 
 def field_of(modes: OracleModes, freq_hz, source_depths_m, receiver_depth_m, ranges_m) -> np.ndarray:
     """KRAKEN-normalized pressure (Z, R) = -4 pi x pykrak's field, source depths x ranges."""
-    # writable copies: numba compiles read-only arrays (e.g. datagen.grids') as another type, ~2 s each
+    # writable copies: numba compiles read-only arrays (e.g. datagen.problem.grids') as another type, ~2 s each
     zs = np.array(source_depths_m, float)
     r = np.array(ranges_m, float)
     if modes.k.size == 0:

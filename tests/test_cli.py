@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from datagen.environment import BASELINE
+from datagen.physics.environment import BASELINE
 
 ROOT = Path(__file__).resolve().parent.parent
 

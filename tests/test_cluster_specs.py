@@ -1,7 +1,6 @@
 """cluster/: the Ray cluster-launcher config and the KubeRay RayJob load, what they run exists, and
 they name the Ray and Python of requirements.lock (a cluster needs the same on driver, head and workers)."""
 import argparse
-import importlib
 import re
 import shlex
 from pathlib import Path
@@ -33,7 +32,7 @@ def parse_datagen(command: str, home: str) -> tuple[str, argparse.Namespace]:
     assert words[i - 2:i] == ["python", "-m"], command
     name, args = words[i + 1], words[i + 2:]
     p = argparse.ArgumentParser(prog=name, exit_on_error=False)
-    importlib.import_module(COMMANDS[name][0]).add_arguments(p)
+    COMMANDS[name][0].add_arguments(p)
     return name, p.parse_args(args)
 
 
@@ -96,6 +95,6 @@ def test_slurm_script_runs_the_train_commands_with_their_own_arguments():
         assert words[i - 2:i] == [".venv/bin/python", "-m"]
         name, rest = words[i + 1], words[i + 2:]
         p = argparse.ArgumentParser(prog=name, exit_on_error=False)
-        importlib.import_module(TRAIN[name][0]).add_arguments(p)
+        TRAIN[name][0].add_arguments(p)
         args = p.parse_args(rest)
         assert (ROOT / args.config).is_file() and args.trainer_devices == "8" and args.trainer_num_nodes == "2"

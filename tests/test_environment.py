@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from datagen.environment import BASELINE, Environment
-from datagen.errors import ConfigError
+from datagen.common.errors import ConfigError
+from datagen.physics.environment import BASELINE, Environment
 
 
 def test_yaml_round_trip(tmp_path):

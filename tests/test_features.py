@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from datagen import features as feat
-from datagen.errors import ConfigError
-from datagen.features import features, minmax, piecewise, segments
+from datagen.common.errors import ConfigError
+from datagen.problem import features as feat
+from datagen.problem.features import features, minmax, piecewise, segments
 
 
 def reference(x, n_f=20):

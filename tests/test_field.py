@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from datagen import field, modes
-from datagen.environment import BASELINE
-from datagen.errors import ConfigError
-from datagen.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M
+from datagen.common.errors import ConfigError
+from datagen.physics import field, modes
+from datagen.physics.environment import BASELINE
+from datagen.problem.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M
 
 THERMO = BASELINE.replace(ssp=((0, 1520.0), (15, 1520.0), (35, 1480.0), (70, 1478.0)))
 

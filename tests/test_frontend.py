@@ -57,7 +57,7 @@ def test_every_pulse_is_found_once_with_its_time():
 
 
 def test_synthesis_refuses_frequencies_off_its_grid():
-    from datagen.errors import ConfigError
+    from datagen.common.errors import ConfigError
     with pytest.raises(ConfigError, match="multiples of fs/n"):
         frontend.synthesize([100.25], [1.0], FS, int(2 * FS))
 
@@ -66,6 +66,7 @@ def test_synthesis_refuses_frequencies_off_its_grid():
                                   "npy-without-fs", "stereo"])
 def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, tmp_path, capsys):
     from scipy.io import wavfile
+
     from infer.cli import main
     rng = np.random.default_rng(2)
     x = 0.01 * rng.standard_normal(int(20 * FS))
@@ -103,6 +104,7 @@ def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, 
 
 def test_a_recording_is_localized_pulse_by_pulse(tiny_bundle, tmp_path, capsys):
     import json
+
     from infer.cli import main
     n = int(frontend.PULSE_S * FS)
     f = np.arange(160, 441) / 2.0

@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-
-from datagen.generate import generate
-from datagen.grids import load_config
-from datagen.manifest import JOURNAL, read_journal, read_shards
 from conftest import tar_members
-from datagen.shards import TMP_MARK
-from datagen.verify import verify
+
+from datagen.common.files import TMP_MARK
+from datagen.dataset.manifest import JOURNAL, read_journal, read_shards
+from datagen.dataset.verify import verify
+from datagen.generation.generate import generate
+from datagen.problem.grids import load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = load_config(ROOT / "configs" / "tiny.yaml")

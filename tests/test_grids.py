@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 import yaml
 
-from datagen.environment import Environment
-from datagen.errors import ConfigError
-from datagen.grids import CONFIG_DIR, FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config
+from datagen.common.config_files import CONFIG_DIR
+from datagen.common.errors import ConfigError
+from datagen.physics.environment import Environment
+from datagen.problem.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config
 
 PAPER_YAML = yaml.safe_load((CONFIG_DIR / "paper.yaml").read_text())
 

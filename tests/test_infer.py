@@ -13,12 +13,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="module")
 def loc(tiny_bundle):
-    from infer.localizer import Localizer
+    from infer.cascade import Localizer
     return Localizer(tiny_bundle)
 
 
 def case_pressure(tiny_dataset, name="case1"):
-    from datagen.reader import Dataset
+    from datagen.dataset.dataset import Dataset
     rec = next(r for r in Dataset(tiny_dataset[0]).eval_records(name) if r.key == "step1")
     return rec.arrays["p"].reshape(-1, 101), rec.ranges_m
 
@@ -30,8 +30,8 @@ def test_routes_are_table_3s_overlaps(loc):
 
 
 def test_each_sample_goes_to_its_intervals_models_and_batching_changes_nothing(loc, tiny_dataset):
-    from datagen.features import features
-    from infer.localizer import class_values
+    from datagen.problem.features import features
+    from infer.cascade import class_values
     p, _ = case_pressure(tiny_dataset)
     est = loc.localize(p)
     q = features(p)
@@ -55,7 +55,7 @@ def test_complex_and_magnitude_inputs_give_the_same_answer(loc, tiny_dataset):
 
 
 def test_calibration_lowers_the_validation_nll(loc, tiny_dataset):
-    from datagen.reader import Dataset
+    from datagen.dataset.dataset import Dataset
     from infer.calibration import calibrate
     stats = calibrate(loc, Dataset(tiny_dataset[0]))
     assert set(stats) == set(loc.specs)
@@ -76,14 +76,14 @@ def int8_paths(tiny_bundle, tiny_dataset, onnx_paths):
 
 
 def test_onnx_and_torch_agree(tiny_bundle, loc, tiny_dataset, onnx_paths):
-    from infer.localizer import Localizer
+    from infer.cascade import Localizer
     assert len(onnx_paths) == 9 and all(p.stat().st_size > 1000 for p in onnx_paths)
     onnx = Localizer(tiny_bundle, backend="onnx")
     p, _ = case_pressure(tiny_dataset, "case3")
     a, b = loc.localize(p), onnx.localize(p)
     assert np.array_equal(a.interval, b.interval) and np.array_equal(a.range_km, b.range_km)
     assert np.array_equal(a.depth_m, b.depth_m)
-    from datagen.features import features
+    from datagen.problem.features import features
     np.testing.assert_allclose(onnx.logits("ResNet50-1", features(p)), loc.logits("ResNet50-1", features(p)),
                                rtol=1e-4, atol=1e-4)
 
@@ -110,8 +110,8 @@ def test_int8_localizes_and_agrees_with_fp32(tiny_bundle, tiny_dataset, loc, int
     """The tiny ResNet50-1 (12 steps) sends almost every sample to one class, so its argmax alone could
     pass a broken quantization too: its logits are held to a bound that one calibrated on features 100
     times too large fails (activation ranges 100 times too wide leave a few int8 steps to the real ones)."""
+    from infer.cascade import Localizer
     from infer.export import quantize_one, session, validation_features
-    from infer.localizer import Localizer
     int8 = Localizer(tiny_bundle, backend="onnx-int8")
     p, _ = case_pressure(tiny_dataset, "case3")
     est = int8.localize(p)
@@ -204,8 +204,9 @@ def test_localize_writes_json_and_csv(tiny_bundle, tiny_dataset, tmp_path):
 
 def test_a_bundle_with_only_what_fig_10_needs_can_be_compared_but_not_localized(tiny_bundle, tmp_path):
     import shutil
-    from datagen.errors import ConfigError
-    from infer.localizer import Localizer
+
+    from datagen.common.errors import ConfigError
+    from infer.cascade import Localizer
     part = tmp_path / "part"
     shutil.copytree(tiny_bundle, part, ignore=shutil.ignore_patterns("onnx*"))
     models = json.loads((part / "models.json").read_text())

@@ -19,7 +19,7 @@ def test_installed_package_has_its_configs_and_plans_without_the_checkout(tmp_pa
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
     env = {**os.environ, "PYTHONPATH": str(target)}
-    code = ("import datagen, datagen.grids as g; c = g.load_config('tiny'); "
+    code = ("import datagen, datagen.problem.grids as g; c = g.load_config('tiny'); "
             "print(datagen.__file__); print(c.path); print(len(c.grid))")
     r = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-3000:]

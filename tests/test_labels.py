@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from datagen.errors import ConfigError
-from datagen.grids import RANGES_M, SOURCE_DEPTHS_M, load_config
-from datagen.labels import ModelSpec, in_interval, label, step2_models, value
+from datagen.common.errors import ConfigError
+from datagen.problem.grids import RANGES_M, SOURCE_DEPTHS_M, load_config
+from datagen.problem.labels import ModelSpec, in_interval, label, step2_models, value
 
 MODELS = load_config("paper").models
 BY_NAME = {m.name: m for m in MODELS}

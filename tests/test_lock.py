@@ -1,7 +1,8 @@
 """requirements.lock pins every dependency that pyproject.toml declares, at one exact version."""
 import re
-import tomllib
 from pathlib import Path
+
+import tomllib
 
 ROOT = Path(__file__).resolve().parent.parent
 

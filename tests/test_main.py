@@ -7,7 +7,9 @@ import sys
 from pathlib import Path
 
 from conftest import ray_env
-from datagen.verify import verify
+
+from datagen.dataset.verify import verify
+from oceanloc.console import is_noise
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -31,6 +33,12 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     trial = json.loads((out / "trial" / "metrics.json").read_text())
     assert trial["pulses"] == 80 and trial["detected"] >= 78 and "mfp_exhaustive" in trial
     assert verify(out / "data") == []
+    # the screen holds the project's lines; the log beside the outputs holds everything
+    log = out / "oceanloc.log"
+    assert not [line for line in (r.stdout + r.stderr).splitlines() if is_noise(line)]
+    assert f"is in {log}" in r.stderr and len((r.stdout + r.stderr).splitlines()) <= 120
+    text = log.read_text()
+    assert "fit ResNet50-1: step 3/3" in text and "GPU available: False" in text and "139,392" in text
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)
     assert again.returncode == 0 and "generate: done, 38 shards (38 reused)" in again.stderr
     assert again.stderr.count("finished, skipped") == 9

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from datagen.features import features
+from datagen.problem.features import features
 from infer.mfp import PARAMETERS, Space, bartlett, exhaustive, focalize
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,7 +26,7 @@ def test_bartlett_is_eq_14():
 
 
 def test_exhaustive_finds_the_exact_replica(tiny_dataset):
-    from datagen.reader import Dataset
+    from datagen.dataset.dataset import Dataset
     ds = Dataset(tiny_dataset[0])
     picks = []  # (magnitudes, env, range m, depth m) of stored replicas from three shards
     for rel in ds.shards()[::5][:3]:
@@ -42,8 +42,8 @@ def test_exhaustive_finds_the_exact_replica(tiny_dataset):
 
 
 def test_focalization_recovers_a_known_environment_and_position():
-    from datagen.field import pressure
-    from datagen.grids import load_config
+    from datagen.physics.field import pressure
+    from datagen.problem.grids import load_config
     config = load_config("tiny")
     space = Space.of_config(config)
     env = config.test_cases["case3"]  # off the grid
@@ -94,7 +94,7 @@ def test_baseline_options_need_the_baseline(tiny_bundle, tiny_dataset, tmp_path)
 def test_focalization_starts_from_a_match_on_the_bounds():
     """An exhaustive match on the grid's lower corner is a valid start (scipy rescales x0 to [0, 1], where
     a value on a bound can round outside)."""
-    from datagen.grids import load_config
+    from datagen.problem.grids import load_config
     config = load_config("tiny")
     space = Space.of_config(config)
     box = np.array(space.bounds())

@@ -4,8 +4,8 @@ import pytest
 from scipy.integrate import simpson
 from scipy.optimize import brentq
 
-from datagen import modes
-from datagen.environment import BASELINE, Environment
+from datagen.physics import modes
+from datagen.physics.environment import BASELINE, Environment
 
 FREQS = np.array([100.0, 137.0, 200.0])
 

@@ -1,9 +1,15 @@
-"""The observation model (datagen.observation): Eq. 13 noise at the requested SNR, on complex
+"""The observation model (datagen.problem.observation): Eq. 13 noise at the requested SNR, on complex
 fields and on stored magnitudes alike, and source spectra."""
 import numpy as np
 import pytest
 
-from datagen.observation import noise, noisy_magnitudes, observe, random_spectra, source_spectrum
+from datagen.problem.observation import (
+    noise,
+    noisy_magnitudes,
+    observe,
+    random_spectra,
+    source_spectrum,
+)
 
 F = 101
 

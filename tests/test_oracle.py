@@ -1,4 +1,4 @@
-"""datagen.modes.solve and datagen.field.pressure against the converged pykrak oracle.
+"""datagen.physics.modes.solve and datagen.physics.field.pressure against the converged pykrak oracle.
 
 Run with -rP (or -s) to see the measured accuracy lines. pykrak is GPL-3 and used here only.
 """
@@ -10,8 +10,9 @@ import pytest
 pytest.importorskip("pykrak", reason="pykrak (the GPL-3 test oracle, `pip install pykrak==3.0.1`) is not importable")
 
 import pykrak_oracle as po  # noqa: E402  (pytest puts tests/ on sys.path: no __init__.py here)
-from datagen.environment import BASELINE, Environment, Layer  # noqa: E402
-from datagen.grids import RANGES_M, SOURCE_DEPTHS_M  # noqa: E402  (30 depths, 191 ranges of Table 2)
+
+from datagen.physics.environment import BASELINE, Environment, Layer
+from datagen.problem.grids import RANGES_M, SOURCE_DEPTHS_M
 
 SEED = 20190604
 N_RANDOM = 120
@@ -60,8 +61,8 @@ def mode_freqs(name):
 @pytest.fixture(scope="module")
 def engine():
     """The lead's engine; a missing module is an error here, not a skip."""
-    from datagen.field import pressure
-    from datagen.modes import solve
+    from datagen.physics.field import pressure
+    from datagen.physics.modes import solve
     return solve, pressure
 
 

@@ -1,4 +1,4 @@
-"""One job per output directory (datagen.outlock): a second job is refused while the first runs,
+"""One job per output directory (datagen.generation.output_lock): a second job is refused while the first runs,
 and a stale lock is reported and taken over."""
 import json
 import os
@@ -9,11 +9,11 @@ import time
 from pathlib import Path
 
 import pytest
-
 from conftest import ray_env
-from datagen.errors import ConfigError
-from datagen.outlock import LOCK, STALE_S, OutputLock
-from datagen.verify import verify
+
+from datagen.common.errors import ConfigError
+from datagen.dataset.verify import verify
+from datagen.generation.output_lock import LOCK, STALE_S, OutputLock
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -72,8 +72,8 @@ def test_stale_locks_are_reported_and_taken_over(tmp_path, capsys):
 
 def test_a_refused_job_leaves_nothing_behind(tmp_path):
     """Refused before any work (another job's lock): no directory made, nothing written."""
-    from datagen.generate import generate
-    from datagen.grids import load_config
+    from datagen.generation.generate import generate
+    from datagen.problem.grids import load_config
     out = tmp_path / "new"
     out.mkdir()
     (out / LOCK).write_text(json.dumps({"job": "0123456789ab", "host": "elsewhere", "pid": 1, "started": 0}))

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from datagen.errors import ConfigError
-from datagen.grids import load_config
-from datagen.plan import PAPER_SAMPLES, Settings, make_plan
+from datagen.common.errors import ConfigError
+from datagen.generation.plan import PAPER_SAMPLES, Settings, make_plan
+from datagen.problem.grids import load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = load_config("paper")
@@ -80,17 +80,17 @@ def test_resume_refuses_an_output_written_with_other_physics(tmp_path):
     """The shared SSP and receiver height are part of a dataset's identity, not only the grid."""
     import json
 
-    from datagen.generate import check_output
-    from datagen.grids import load_config
-    from datagen.manifest import DATASET
-    from datagen.plan import make_plan
+    from datagen.dataset.manifest import DATASET
+    from datagen.generation.generate import check_output
+    from datagen.generation.plan import make_plan
+    from datagen.problem.grids import load_config
 
     tiny = load_config("tiny")
     root = tmp_path / "data"
     root.mkdir()
     (root / DATASET).write_text(json.dumps(make_plan(tiny).dataset_info()))
     check_output(root, make_plan(tiny))  # the same plan resumes
-    from datagen.grids import EnvironmentGrid
+    from datagen.problem.grids import EnvironmentGrid
 
     other = dataclasses.replace(tiny, grid=EnvironmentGrid(
         tiny.grid.axes, {**tiny.grid.fixed, "ssp": ((0.0, 1500.0), (73.0, 1480.0))}))
@@ -104,10 +104,10 @@ def test_plan_figures_are_the_benchmarks_and_plan_runs_no_engine(monkeypatch):
     works with no checkout around it: it never runs a replica to time one."""
     import json
 
-    import datagen.field
-    import datagen.modes
-    from datagen import plan as plan_module
-    from datagen.grids import load_config
+    import datagen.physics.field
+    import datagen.physics.modes
+    from datagen.generation import plan as plan_module
+    from datagen.problem.grids import load_config
 
     results = ROOT / "bench" / "results"
     assert plan_module.ENGINE_MS_PER_ENV == json.loads((results / "replicas.json").read_text())["engine_ms_per_env_core"]
@@ -115,8 +115,8 @@ def test_plan_figures_are_the_benchmarks_and_plan_runs_no_engine(monkeypatch):
 
     def refuse(*a, **k):
         raise AssertionError("plan ran the engine")
-    monkeypatch.setattr(datagen.modes, "solve", refuse)
-    monkeypatch.setattr(datagen.field, "magnitudes_from_modes", refuse)
+    monkeypatch.setattr(datagen.physics.modes, "solve", refuse)
+    monkeypatch.setattr(datagen.physics.field, "magnitudes_from_modes", refuse)
     text = plan_module.report(plan_module.make_plan(load_config("paper")))
     assert f"at {plan_module.ENGINE_MS_PER_ENV:.2f} ms per environment" in text
     assert "0.33 at 8.53 core-ms" in plan_module.report(plan_module.make_plan(load_config("paper")), ms_per_env=8.53)
@@ -126,10 +126,10 @@ def test_resume_refuses_another_engine(tmp_path):
     """A dataset written by other engine code (its id: version, settings, sources) is not resumed."""
     import json
 
-    from datagen.generate import check_output
-    from datagen.grids import load_config
-    from datagen.manifest import DATASET
-    from datagen.plan import make_plan
+    from datagen.dataset.manifest import DATASET
+    from datagen.generation.generate import check_output
+    from datagen.generation.plan import make_plan
+    from datagen.problem.grids import load_config
 
     plan = make_plan(load_config("tiny"))
     info = json.loads(json.dumps(plan.dataset_info()))

@@ -7,9 +7,9 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-
 from conftest import RAY, ray_env
-from datagen.manifest import read_shards
+
+from datagen.dataset.manifest import read_shards
 
 ROOT = Path(__file__).resolve().parent.parent
 CONNECT = "import ray; ray.init(address='{gcs}'); print('CPUs', ray.cluster_resources()['CPU'])"

@@ -4,8 +4,9 @@ import time
 from pathlib import Path
 
 from conftest import RAY
-from datagen.manifest import read_shards
-from datagen.verify import verify
+
+from datagen.dataset.manifest import read_shards
+from datagen.dataset.verify import verify
 
 ROOT = Path(__file__).resolve().parent.parent
 

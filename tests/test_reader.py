@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from datagen.evalsets import TEST_DEPTH_M
-from datagen.observation import source_spectrum
-from datagen.features import features
-from datagen.field import pressure
-from datagen.grids import load_config
-from datagen.labels import in_interval, label
-from datagen.reader import Dataset, interval_samples
+from datagen.dataset.dataset import Dataset, interval_samples
+from datagen.generation.evalsets import TEST_DEPTH_M
+from datagen.physics.field import pressure
+from datagen.problem.features import features
+from datagen.problem.grids import load_config
+from datagen.problem.labels import in_interval
+from datagen.problem.observation import source_spectrum
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = load_config(ROOT / "configs" / "tiny.yaml")

@@ -1,4 +1,4 @@
-"""The strict reader (datagen.records): what it refuses, and that `verify` and `Dataset` refuse the
+"""The strict reader (datagen.dataset.records): what it refuses, and that `verify` and `Dataset` refuse the
 same damaged or foreign shards with the same message."""
 import io
 import json
@@ -13,14 +13,14 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-
 from conftest import member, rewrite, tar_members
-from datagen.errors import ConfigError, ShardError
-from datagen.manifest import DATASET, SHARD_SCHEMA, SHARDS, read_shards
-from datagen.reader import Dataset
-from datagen.records import Layout, read_records
-from datagen.shards import ShardWriter, from_npy
-from datagen.verify import verify
+
+from datagen.common.errors import ConfigError, ShardError
+from datagen.dataset.dataset import Dataset
+from datagen.dataset.format import from_npy
+from datagen.dataset.manifest import DATASET, SHARD_SCHEMA, SHARDS, read_shards
+from datagen.dataset.records import Layout, read_records
+from datagen.dataset.verify import verify
 
 ROOT = Path(__file__).resolve().parent.parent
 SHARD = "train/b3/00001.tar"  # ResNet50-2-2-R reads block 3
@@ -200,7 +200,7 @@ def test_shards_are_webdataset_shards(tiny_dataset):
 def test_dataset_id_is_the_data_not_the_commit_that_resumed_it(copy_dataset):
     """A rerun of generate from a later checkout rewrites dataset.json with its commit: the dataset
     (and the models trained on it) keep their id; another shard does not."""
-    from datagen.manifest import dataset_id
+    from datagen.dataset.manifest import dataset_id
     root = copy_dataset()
     before = dataset_id(root)
     info = json.loads((root / DATASET).read_text())

@@ -6,13 +6,24 @@ import tarfile
 
 import numpy as np
 import pytest
-
-from datagen.grids import load_config
-from datagen.labels import in_interval
-from datagen.plan import make_plan
-from datagen.shards import (ShardWriter, TMP_MARK, archive_bytes, from_npy, member_size, npy_header,
-                            range_blocks, record_members, tar_header, train_key, unit_spectra)
 from conftest import tar_members
+
+from datagen.common.files import TMP_MARK
+from datagen.dataset.format import (
+    archive_bytes,
+    from_npy,
+    member_size,
+    npy_header,
+    range_blocks,
+    record_members,
+    tar_header,
+    train_key,
+    unit_spectra,
+)
+from datagen.dataset.writer import ShardWriter
+from datagen.generation.plan import make_plan
+from datagen.problem.grids import load_config
+from datagen.problem.labels import in_interval
 
 PAPER = load_config("paper")
 HEADER = {"env": 0, "depths_m": [2, 4], "ranges_m": [1, 2, 3, 4, 5]}
@@ -106,7 +117,7 @@ def test_writer_hides_the_shard_until_it_is_complete(tmp_path):
 def test_paper_layout_costs_at_most_220_bytes_per_sample(tmp_path):
     """Written for real: one shard group of 6 paper-grid environments (every block), all overheads."""
     plan = make_plan(dataclasses.replace(PAPER, generate={"envs_per_shard": 6}))
-    from datagen.generate import write_group
+    from datagen.generation.generate import write_group
     rows = write_group(plan, tmp_path, 0)
     size = sum(p.stat().st_size for p in tmp_path.rglob("*.tar"))
     samples = sum(r["samples"] for r in rows)

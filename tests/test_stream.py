@@ -1,10 +1,10 @@
-"""The training stream (datagen.stream): an epoch covers each sample at most once across all ranks
+"""The training stream (datagen.dataset.stream): an epoch covers each sample at most once across all ranks
 and workers, every rank yields the same number of batches, batches are mixed, resume is exact."""
 import numpy as np
 import pytest
 
-from datagen.reader import Dataset
-from datagen.stream import Augment, EpochPlan, Stream, split_units
+from datagen.dataset.dataset import Dataset
+from datagen.dataset.stream import Augment, EpochPlan, Stream, batches, split_units
 
 BUFFER = 65536
 
@@ -58,8 +58,8 @@ def test_at_paper_scale_epochs_use_nearly_every_sample(ranks):
     rank, on one node of 8 GPUs and on 8 such nodes: every rank gets the same steps and a model's
     epoch uses >= 99% of its samples (measured: 99.3-99.8%). On 64 ranks the 546 shards of a
     two-block model are split in parts, else ~8.5 whole shards a rank would balance to 94%."""
-    from datagen.grids import load_config
-    from datagen.plan import make_plan
+    from datagen.generation.plan import make_plan
+    from datagen.problem.grids import load_config
     plan = make_plan(load_config("paper"))
     for spec in plan.config.models:
         rows = [{"path": plan.shard_path(g, b), "block": b, "records": len(envs),
@@ -121,9 +121,9 @@ def test_global_batches_mix_classes_and_environments(tiny_dataset, model, world,
 
 def test_epochs_reshuffle_and_repeat_with_the_seed(tiny_dataset):
     ds = Dataset(tiny_dataset[0])
-    a = ids(list(ds.batches("ResNet50-2-2-R", 384, seed=3, epoch=0)))
-    b = ids(list(ds.batches("ResNet50-2-2-R", 384, seed=3, epoch=0)))
-    c = ids(list(ds.batches("ResNet50-2-2-R", 384, seed=3, epoch=1)))
+    a = ids(list(batches(ds, "ResNet50-2-2-R", 384, seed=3, epoch=0)))
+    b = ids(list(batches(ds, "ResNet50-2-2-R", 384, seed=3, epoch=0)))
+    c = ids(list(batches(ds, "ResNet50-2-2-R", 384, seed=3, epoch=1)))
     assert a == b and a != c
     assert len(set(a) & set(c)) > 0.9 * len(a)  # the same samples, in another order
 
@@ -171,7 +171,7 @@ def test_interleave_keeps_the_block_mix_while_units_finish_and_open():
     open at once, so units finish and others open all along. In every window of 112 consecutive
     records each block's share stays within 16 points of its 1/7 (measured 14; drawing by samples left, 71: each
     newly opened unit dominate the draws)."""
-    from datagen.stream import Unit, _stratify, interleave
+    from datagen.dataset.stream import Unit, _stratify, interleave
 
     class Record:
         def __init__(self, block):

@@ -1,7 +1,6 @@
 """Training end to end with the real parts: Lightning DDP on 2 CPU processes (gloo) in a subprocess,
 real shards, kill and resume, the bundle, and every refusal before work."""
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -10,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import ray_env
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,10 +30,11 @@ def config(tmp_path, name="cfg.yaml", **sections) -> Path:
 @pytest.fixture(scope="module")
 def one_group(tmp_path_factory, ray_local):
     """The tiny grid in one shard group: 7 shards, so a 2-block model has 2, fewer than 2 ranks x 2 workers."""
-    from datagen.generate import generate
-    from datagen.grids import load_config
-    from datagen.verify import verify
     import dataclasses
+
+    from datagen.dataset.verify import verify
+    from datagen.generation.generate import generate
+    from datagen.problem.grids import load_config
     tiny = load_config(ROOT / "configs" / "tiny.yaml")
     root = tmp_path_factory.mktemp("onegroup") / "data"
     generate(dataclasses.replace(tiny, generate={**tiny.generate, "envs_per_shard": 16}), root)
@@ -109,12 +108,12 @@ def test_killed_run_resumes_with_the_rest_of_its_epoch(tiny_dataset, tmp_path):
     assert ckpt["optimizer_states"][0]["state"][0]["step"].item() == steps
 
     # the bundle loads and predicts: its accuracy on the validation set is the logged one
-    from datagen.reader import Dataset
-    from train.bundle import load_model, predict, read_bundle
-    from train.data import validation_tensors
-    net = load_model(out, model)
-    x, y, _ = validation_tensors(Dataset(data), net.spec).tensors
-    p = predict(net, x)
+    from datagen.dataset.dataset import Dataset, validation_arrays
+    from train.bundle import load_network, read_bundle, spec_of
+    net = load_network(out, model)
+    x, y, _ = map(torch.from_numpy, validation_arrays(Dataset(data), spec_of(read_bundle(out)[model])))
+    with torch.no_grad():
+        p = torch.softmax(net(x), dim=1)
     assert p.shape == (len(y), 71) and torch.allclose(p.sum(1), torch.ones(len(y)), atol=1e-5)
     best = read_bundle(out)[model]["best"]
     import csv
@@ -151,9 +150,17 @@ def test_summary_lists_the_nine_models_and_the_papers_schedule():
                                   "other-run", "config"])
 def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path):
     import shutil
+
     import pyarrow as pa
     import pyarrow.parquet as pq
-    from datagen.manifest import SHARD_SCHEMA, SHARDS, VERIFIED, mark_verified, read_shards
+
+    from datagen.dataset.manifest import (
+        SHARD_SCHEMA,
+        SHARDS,
+        VERIFIED,
+        mark_verified,
+        read_shards,
+    )
     data = tmp_path / "data"
     shutil.copytree(tiny_dataset[0], data)
     mark_verified(data)

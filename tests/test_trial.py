@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 
-from infer import trial
 
 
 def run_trial(bundle, out, *extra):
@@ -35,7 +34,7 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     assert np.all((rows["water_depth_m"] >= 68) & (rows["water_depth_m"] <= 73))
     assert rows["snr_db"][0] > rows["snr_db"][-1]  # noise grows with range
     # the seabed is off the grid: no training environment has it
-    from datagen.grids import load_config
+    from datagen.problem.grids import load_config
     axes = load_config("paper").grid.axes
     assert all(not np.isclose(axes[k], v).any() for k, v in m["seabed"].items() if len(axes[k]) > 1)
     # the front end measures what was sent, up to the noise: Eq. 14 against the noiseless spectrum

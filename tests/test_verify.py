@@ -7,11 +7,12 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
-
-from datagen.manifest import SHARDS, SHARD_SCHEMA, read_shards
 from conftest import tar_members
-from datagen.shards import ShardWriter, from_npy
-from datagen.verify import verify
+
+from datagen.dataset.format import from_npy
+from datagen.dataset.manifest import SHARD_SCHEMA, SHARDS, read_shards
+from datagen.dataset.verify import verify
+from datagen.dataset.writer import ShardWriter
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -77,6 +78,7 @@ def test_evaluation_sets_are_checked_member_by_member(copy_dataset):
     """Every set the plan expects is there, and every member (p and noise included) is finite and of
     the recorded shape: a damaged p of an SNR set and a missing set are both named."""
     import io
+
     from conftest import member, rewrite, tar_members
     root = copy_dataset()
     rel = "eval/case3-snr10.tar"
@@ -106,6 +108,7 @@ def test_evaluation_sets_are_checked_member_by_member(copy_dataset):
 
 def test_noise_member_of_the_wrong_shape_is_named(copy_dataset):
     import io
+
     from conftest import member, rewrite
     root = copy_dataset()
     rel = "eval/case3-snr5.tar"

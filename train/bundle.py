@@ -1,28 +1,31 @@
-"""The model bundle that training writes and inference reads.
+"""The model bundle that training writes and inference reads: the one door from inference to training.
 
-    OUT/models.json          {"format": "oceanloc-bundle/1", "models": {name: entry}}, one entry per finished model
+    OUT/models.json          {"format": "oceanloc-bundle/2", "models": {name: entry}}, one entry per finished model
     OUT/<name>/best.ckpt     the checkpoint of minimum validation loss (the paper's choice)
     OUT/<name>/last.ckpt     the latest checkpoint (resume)
     OUT/<name>/run.json      the run's identity: config hash, dataset id, model (a rerun must match)
     OUT/<name>/logs/, tb/    CSV and TensorBoard logs; loss.png (Fig. 6)
 
-An entry holds everything inference needs besides the weights: the task, the interval (m), the
-class grid, the features (n_f, the frequencies in Hz), the architecture, the best validation loss
-and its step, the dataset id and the config hash. models.json is rewritten atomically after each
-model finishes.
+An entry holds everything inference needs besides the weights: the model's spec (its fields as
+datagen.problem.labels.ModelSpec.to_dict writes them: task, interval, class grid), the features
+(n_f, the frequencies in Hz), the architecture, the best validation loss and its step, the dataset
+id and the config hash. models.json is rewritten atomically after each model finishes.
+
+`load_network` gives a finished model's weights as a plain `nn.Module` (train.resnet1d), so
+inference needs neither Lightning nor the training code's LightningModule.
 """
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import torch
-
-from datagen.errors import ConfigError
-from datagen.manifest import write_json
+from datagen.common.errors import ConfigError
+from datagen.common.files import write_json
+from datagen.problem.labels import ModelSpec
 
 BUNDLE = "models.json"
-FORMAT = "oceanloc-bundle/1"
+FORMAT = "oceanloc-bundle/2"  # 2: the spec's fields in each entry (datagen's one ModelSpec codec)
+NET_PREFIX = "net."  # the network's parameters inside the LightningModule's state_dict (train.classifier)
 
 
 def read_bundle(out) -> dict:
@@ -32,7 +35,7 @@ def read_bundle(out) -> dict:
         return {}
     data = json.loads(path.read_text())
     if data.get("format") != FORMAT:
-        raise ConfigError(f"{BUNDLE} format", data.get("format"), FORMAT)
+        raise ConfigError(f"{BUNDLE} format", data.get("format"), f"{FORMAT} (retrain into a new runs directory)")
     return data["models"]
 
 
@@ -42,18 +45,26 @@ def write_entry(out, entry: dict):
     write_json(Path(out) / BUNDLE, {"format": FORMAT, "models": dict(sorted(models.items()))})
 
 
-def load_model(out, name: str, map_location="cpu"):
-    """The best checkpoint of a finished model, as a train.module.Classifier in eval mode."""
-    from .module import Classifier
+def spec_of(entry: dict) -> ModelSpec:
+    """The ModelSpec of a bundle entry."""
+    return ModelSpec.from_dict(entry)
+
+
+def finished(out, name: str) -> dict:
+    """The entry of a finished model, refused in one line if the bundle has none of that name."""
     models = read_bundle(out)
     if name not in models:
         raise ConfigError("model", name, f"one of the finished models in {Path(out) / BUNDLE}: {sorted(models)}")
-    model = Classifier.load_from_checkpoint(Path(out) / models[name]["checkpoint"], map_location=map_location)
-    return model.eval()
+    return models[name]
 
 
-@torch.no_grad()
-def predict(model, features) -> torch.Tensor:
-    """Class probabilities (N, K) for features (N, F) (Eqs. 2-4 already applied)."""
-    x = torch.as_tensor(features, dtype=torch.float32, device=model.device)
-    return torch.softmax(model(x), dim=1)
+def load_network(out, name: str, map_location="cpu"):
+    """The best checkpoint of a finished model as its plain network (train.resnet1d), in eval mode."""
+    import torch
+
+    from train.resnet1d import resnet1d
+    entry = finished(out, name)
+    ckpt = torch.load(Path(out) / entry["checkpoint"], map_location=map_location, weights_only=True)
+    net = resnet1d(entry["n_classes"], **entry["architecture"])
+    net.load_state_dict({k[len(NET_PREFIX):]: v for k, v in ckpt["state_dict"].items() if k.startswith(NET_PREFIX)})
+    return net.eval()

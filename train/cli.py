@@ -1,15 +1,15 @@
-"""`python -m train COMMAND`: the datagen command convention (datagen.cli.run_commands): each
-command a module with `add_arguments(parser)` and `run(args) -> int`, heavy imports inside `run`."""
+"""`python -m train COMMAND`: the command table (train.commands, the convention of datagen.common.cli)."""
 from __future__ import annotations
 
-from datagen.cli import run_commands
+from datagen.common.cli import run_commands
+from train.commands import fit, fit_all, ray_fit, summary
 
 #: command -> (module, one-line help)
 COMMANDS = {
-    "fit": ("train.fit", "train one model of Table 3 on a dataset (Lightning; resumes from its last checkpoint)"),
-    "ray-fit": ("train.ray_fit", "the same fit on a Ray cluster's workers (Ray Train TorchTrainer, one cluster for data and models)"),
-    "all": ("train.all", "train the nine models in order, skipping those already finished"),
-    "summary": ("train.summary", "list the nine models: task, interval, classes, parameters, schedule steps"),
+    "fit": (fit, "train one model of Table 3 on a dataset (Lightning; resumes from its last checkpoint)"),
+    "ray-fit": (ray_fit, "the same fit on a Ray cluster's workers (Ray Train TorchTrainer, one cluster for data and models)"),
+    "all": (fit_all, "train the nine models in order, skipping those already finished"),
+    "summary": (summary, "list the nine models: task, interval, classes, parameters, schedule steps"),
 }
 
 

@@ -22,10 +22,10 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from datagen.errors import ConfigError, check_keys, check_range
-from datagen.grids import CONFIG_DIR, read_yaml, resolve_config
-from datagen.labels import TASKS
-from datagen.reader import ERRORS
+from datagen.common.config_files import CONFIG_DIR, read_yaml, resolve_config
+from datagen.common.errors import ConfigError, check_keys, check_range
+from datagen.dataset.dataset import ERRORS
+from datagen.problem.labels import TASKS
 
 TRAIN_CONFIGS = CONFIG_DIR / "train"
 SECTIONS = ("model", "schedule", "optimizer", "validation", "checkpoint", "loader", "augment", "trainer")

@@ -1,6 +1,6 @@
-"""The data of one model: a LightningDataModule over datagen.stream (training) and the validation set.
+"""The data of one model: a LightningDataModule over datagen.dataset.stream (training) and the validation set.
 
-Training: each epoch is an EpochPlan (datagen.stream) over the model's shards from the manifest,
+Training: each epoch is an EpochPlan (datagen.dataset.stream) over the model's shards from the manifest,
 split over this run's ranks and DataLoader workers; every rank yields exactly `plan.steps` batches
 of batch_size / world_size samples, so DDP never waits on an uneven rank. Where an epoch starts is
 derived from the trainer's global step alone (restored from a checkpoint on resume): each epoch's
@@ -9,7 +9,8 @@ steps are known in advance, so a resumed run continues the epoch it was in, at t
 loader every epoch (reload_dataloaders_every_n_epochs=1) so that each epoch gets its own plan.
 
 Validation: eval/validation.tar (the Table 2 validation environment at every position), the samples
-inside the model's interval, as in-memory tensors (features, class, true value in m).
+inside the model's interval (datagen.dataset.dataset.validation_arrays), as in-memory tensors
+(features, class, true value in m).
 """
 from __future__ import annotations
 
@@ -18,10 +19,8 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader, IterableDataset, TensorDataset, get_worker_info
 
-from datagen.features import features
-from datagen.labels import label
-from datagen.reader import Dataset, interval_samples
-from datagen.stream import Augment, EpochPlan, Stream
+from datagen.dataset.dataset import Dataset, validation_arrays
+from datagen.dataset.stream import Augment, EpochPlan, Stream
 
 
 class RankStream(IterableDataset):
@@ -51,24 +50,6 @@ def sample_ids(b) -> np.ndarray:
     """One int64 per sample naming its (environment, range m, depth m): what `fit --audit` records."""
     return (b.env.astype(np.int64) * 100_000 + np.rint(b.range_m).astype(np.int64)) * 1000 + \
         np.rint(b.depth_m).astype(np.int64)
-
-
-def value_m(spec, r_m, z_m) -> np.ndarray:
-    """The quantity a model's MAE is of (Eq. 10): range (m) for interval and range models, depth (m)."""
-    return np.asarray(z_m if spec.task == "depth" else r_m, np.float32)
-
-
-def validation_tensors(ds: Dataset, spec) -> TensorDataset:
-    """The validation samples inside the model's interval: (features (N, F), class, true value m)."""
-    mags, rs, zs = [], [], []
-    for rec in ds.eval_records("validation"):
-        mag, r, z = interval_samples(rec, spec)
-        mags.append(mag)
-        rs.append(r)
-        zs.append(z)
-    mag, r, z = np.concatenate(mags), np.concatenate(rs), np.concatenate(zs)
-    return TensorDataset(torch.from_numpy(features(mag)), torch.from_numpy(label(spec, r, z)),
-                         torch.from_numpy(value_m(spec, r, z)))
 
 
 class ShardDataModule(L.LightningDataModule):
@@ -107,4 +88,5 @@ class ShardDataModule(L.LightningDataModule):
                           prefetch_factor=4 if self.workers else None)
 
     def val_dataloader(self) -> DataLoader:
-        return DataLoader(validation_tensors(self.dataset, self.spec), batch_size=self.val_batch_size)
+        x, y, v = validation_arrays(self.dataset, self.spec)
+        return DataLoader(TensorDataset(*map(torch.from_numpy, (x, y, v))), batch_size=self.val_batch_size)

@@ -1,4 +1,7 @@
-"""`python -m train fit --config C --model NAME --data DIR --out runs/`: train one model of Table 3.
+"""Train one model of Table 3 (`python -m train fit --config C --model NAME --data DIR --out runs/`).
+
+    run = prepare(load_train_config("tiny"), "ResNet50-1", "out/tiny/data", "out/tiny/runs")
+    entry = fit(run)   # its bundle entry (rank 0)
 
 Everything that can be refused is refused before any work, in one line, exit 2, nothing written:
 an unknown model, a data directory that is missing, unfinished, unverified, or lacks the model's
@@ -21,46 +24,38 @@ from __future__ import annotations
 import json
 import os
 import sys
-import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from datagen.errors import ConfigError
-from datagen.manifest import dataset_id, is_verified, write_json
-
-TRAINER_FLAGS = ("accelerator", "devices", "num_nodes", "strategy", "precision")
-
-
-def add_arguments(p):
-    p.add_argument("--config", required=True, help="training config (configs/train/tiny.yaml) or a name in configs/train/")
-    p.add_argument("--model", required=True, help="a model of Table 3, e.g. ResNet50-2-2-R")
-    p.add_argument("--data", required=True, help="dataset directory (python -m datagen generate, then verify)")
-    p.add_argument("--out", required=True, help="runs directory: OUT/<model>/ and the bundle OUT/models.json")
-    add_trainer_arguments(p)
+from datagen.common.errors import ConfigError
+from datagen.common.files import write_json
+from datagen.dataset.manifest import dataset_id, is_verified
+from train.config import TRAINER_KEYS, TrainConfig
 
 
-def add_trainer_arguments(p):
-    for key in TRAINER_FLAGS:
-        p.add_argument(f"--trainer.{key}", dest=f"trainer_{key}", default=None, metavar="VALUE",
-                       help=f"Lightning Trainer {key} (default: the config's)")
-    p.add_argument("--max-steps", type=int, default=None, help="cap the schedule's steps (default: the config's)")
-    p.add_argument("--audit", default=None, metavar="DIR",
-                   help="record what each rank trains on: DIR/rank{R}-from{STEP}.npz (step, sample ids, classes)")
+@dataclass(frozen=True)
+class RayWorkers:
+    """Ray Train's processes (train.ray_fit): `workers` of them, one device each."""
+    workers: int
+    gpus_per_worker: float = 0.0
 
 
-def trainer_settings(cfg, args) -> dict:
-    """The config's trainer section with the command line's overrides, devices and precision resolved.
-    Under Ray Train (args.ray_workers) the processes are Ray's: one device each, ray_workers of them."""
-    from .precision import default_precision
-    t = {**cfg.trainer, **{k: getattr(args, f"trainer_{k}") for k in TRAINER_FLAGS
-                           if getattr(args, f"trainer_{k}", None) is not None}}
+def trainer_settings(cfg: TrainConfig, overrides: dict | None = None, ray: RayWorkers | None = None) -> dict:
+    """The config's trainer section with overrides (TRAINER_KEYS, from the command line), devices and
+    precision resolved. Under Ray Train the processes are Ray's: one device each."""
+    from train.precision import default_precision
+    unknown = sorted(set(overrides or {}) - set(TRAINER_KEYS))
+    if unknown:
+        raise ConfigError("trainer", unknown, f"keys of {list(TRAINER_KEYS)}")
+    t = {**cfg.trainer, **{k: v for k, v in (overrides or {}).items() if v is not None}}
     t["num_nodes"] = _positive("--trainer.num_nodes", t["num_nodes"])
     accelerator = str(t["accelerator"])
     if accelerator not in ("auto", "cpu", "gpu", "cuda"):
         raise ConfigError("--trainer.accelerator", accelerator, "auto, cpu, gpu or cuda")
     import torch
-    if getattr(args, "ray_workers", None):
-        gpu = args.gpus_per_worker > 0
-        return {**t, "accelerator": "gpu" if gpu else "cpu", "devices": 1, "num_nodes": args.ray_workers,
+    if ray is not None:
+        gpu = ray.gpus_per_worker > 0
+        return {**t, "accelerator": "gpu" if gpu else "cpu", "devices": 1, "num_nodes": ray.workers,
                 "strategy": "ray-ddp", "precision": default_precision("gpu" if gpu else "cpu")
                 if t["precision"] == "auto" else t["precision"]}
     on_gpu = accelerator in ("gpu", "cuda") or (accelerator == "auto" and torch.cuda.is_available())
@@ -89,61 +84,62 @@ def _positive(field, v) -> int:
     return n
 
 
-def prepare(args) -> dict:
-    """Every check, before any work: returns what the run needs."""
-    from datagen.reader import Dataset
-    from .config import load_train_config
-    cfg = load_train_config(args.config)
-    if args.max_steps is not None and args.max_steps < 1:
-        raise ConfigError("--max-steps", args.max_steps, "an integer >= 1")
-    if not Path(args.data).is_dir():
-        raise ConfigError("--data", args.data, "a dataset directory written by `python -m datagen generate`")
-    ds = Dataset(args.data, errors=cfg.errors)
-    if not is_verified(args.data):
-        raise ConfigError("--data", args.data, f"a verified dataset: run `python -m datagen verify {args.data}` first")
-    spec = ds.model(args.model)
+def prepare(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None, max_steps: int | None = None,
+            ray: RayWorkers | None = None) -> dict:
+    """Every check, before any work: returns what the run needs. trainer: overrides of the config's
+    trainer section; max_steps caps the schedule."""
+    from datagen.dataset.dataset import Dataset
+    data, out = str(data), str(out)
+    if max_steps is not None and max_steps < 1:
+        raise ConfigError("--max-steps", max_steps, "an integer >= 1")
+    if not Path(data).is_dir():
+        raise ConfigError("--data", data, "a dataset directory written by `python -m datagen generate`")
+    ds = Dataset(data, errors=cfg.errors)
+    if not is_verified(data):
+        raise ConfigError("--data", data, f"a verified dataset: run `python -m datagen verify {data}` first")
+    spec = ds.model(model)
     blocks = next(m["blocks"] for m in ds.info["models"] if m["name"] == spec.name)
     have = {r["block"] for r in ds.shard_rows(spec.name)}
     if not blocks or set(blocks) - have:
-        raise ConfigError("--data", args.data, f"a dataset with the range blocks of {spec.name} "
+        raise ConfigError("--data", data, f"a dataset with the range blocks of {spec.name} "
                                                f"({sorted(blocks)}; it has {sorted(have)})")
     if not ds.has_eval("validation"):
-        raise ConfigError("--data", args.data, "a dataset with its validation set (eval/validation.tar)")
-    trainer = trainer_settings(cfg, args)
-    world = trainer["devices"] * trainer["num_nodes"]
+        raise ConfigError("--data", data, "a dataset with its validation set (eval/validation.tar)")
+    settings = trainer_settings(cfg, trainer, ray)
+    world = settings["devices"] * settings["num_nodes"]
     if cfg.batch_size % world:
         raise ConfigError("schedule.batch_size", cfg.batch_size, f"a multiple of the {world} processes "
                                                                   f"(devices x num_nodes)")
     samples = ds.samples_of(spec.name)
-    steps = cfg.steps(spec.task, samples) if args.max_steps is None else min(cfg.steps(spec.task, samples), args.max_steps)
-    run_dir = Path(args.out) / spec.name
-    identity = {"model": spec.name, "config_hash": cfg.hash, "dataset_id": dataset_id(args.data), "steps": steps}
+    steps = cfg.steps(spec.task, samples) if max_steps is None else min(cfg.steps(spec.task, samples), max_steps)
+    run_dir = Path(out) / spec.name
+    identity = {"model": spec.name, "config_hash": cfg.hash, "dataset_id": dataset_id(data), "steps": steps}
     if (run_dir / "run.json").is_file():
         old = json.loads((run_dir / "run.json").read_text())
         if old != identity:
             diff = [k for k in identity if old.get(k) != identity[k]]
             raise ConfigError("--out", str(run_dir), f"a new run directory, or one of this same run to resume "
                                                      f"(it holds a run with another {', '.join(diff)})")
-    return {"cfg": cfg, "ds": ds, "spec": spec, "trainer": trainer, "samples": samples, "steps": steps,
+    return {"cfg": cfg, "ds": ds, "spec": spec, "trainer": settings, "samples": samples, "steps": steps,
             "run_dir": run_dir, "identity": identity, "world": world}
 
 
 def add_progress(trainer_callbacks, name, steps, batch, every_s=5.0):
     from lightning.pytorch.callbacks import Callback
 
+    from datagen.common.progress import Throttle
+
     class Progress(Callback):
         """One line at most every `every_s` seconds on rank 0: step, samples/s, ETA, val loss."""
 
         def on_train_start(self, trainer, module):  # after a resumed checkpoint is restored
-            self.t0, self.step0, self.last = time.monotonic(), trainer.global_step, 0.0
+            self.throttle, self.step0 = Throttle(every_s), trainer.global_step
 
         def on_train_batch_end(self, trainer, module, outputs, batch_, batch_idx):
-            now = time.monotonic()
             step = trainer.global_step
-            if trainer.global_rank or (now - self.last < every_s and step != steps):
+            if trainer.global_rank or not self.throttle.due(final=step == steps):
                 return
-            self.last = now
-            rate = (step - self.step0) * batch / max(now - self.t0, 1e-9)
+            rate = (step - self.step0) * batch / max(self.throttle.elapsed, 1e-9)
             eta = (steps - step) * batch / rate if rate > 0 else float("nan")
             val = trainer.callback_metrics.get("val_loss")
             val = f", val_loss {float(val):.4f}" if val is not None else ""
@@ -183,17 +179,16 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     from lightning.pytorch.callbacks import ModelCheckpoint
     from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger
 
-    from datagen.stream import Augment
-    from .bundle import write_entry
-    from .data import ShardDataModule
-    from .module import Classifier
-    from .plots import plot_losses
+    from datagen.dataset.stream import Augment
+    from train.bundle import write_entry
+    from train.classifier import Classifier
+    from train.data import ShardDataModule
+    from train.plots import plot_losses
 
     cfg, spec, run_dir, steps = run["cfg"], run["spec"], run["run_dir"], run["steps"]
     data = ShardDataModule(run["ds"].root, spec.name, cfg.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
                            cfg.errors, cfg.seed, Augment(cfg.snr_db, cfg.spectrum), cfg.val_batch_size)
-    spec_dict = {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(spec).items()}
-    module = Classifier(spec_dict, cfg.architecture(), cfg.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
+    module = Classifier(spec.to_dict(), cfg.architecture(), cfg.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
                         cfg.min_lr_fraction)
     best = ModelCheckpoint(dirpath=run_dir, filename="best", monitor="val_loss", mode="min", save_top_k=1,
                            auto_insert_metric_name=False, enable_version_counter=False)
@@ -216,6 +211,8 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
         from ray.train.lightning import prepare_trainer
         trainer = prepare_trainer(trainer)
     if trainer.global_rank == 0:
+        print(f"fit {spec.name}: {steps} steps on {t['accelerator']} x {trainer.world_size}, precision {t['precision']}",
+              file=sys.stderr, flush=True)
         run_dir.mkdir(parents=True, exist_ok=True)
         write_json(run_dir / "run.json", run["identity"])
     resume = run_dir / "last.ckpt"
@@ -236,13 +233,10 @@ def bundle_entry(run: dict, best, step: int) -> dict:
     cfg, spec, ds = run["cfg"], run["spec"], run["ds"]
     ckpt = torch.load(best.best_model_path, map_location="cpu", weights_only=False)
     best_step = ckpt["global_step"]
-    from datagen.features import N_F
-    from .resnet1d import resnet1d
-    classes = ({"edges_m": list(spec.edges_m)} if spec.task == "interval" else
-               {"first_m": spec.first_m, "last_m": spec.last_m, "step_m": spec.step_m})
+    from datagen.problem.features import N_F
+    from train.resnet1d import resnet1d
     return {
-        "name": spec.name, "task": spec.task, "interval_m": list(spec.interval_m), "n_classes": spec.n_classes,
-        "classes": classes, "features": {"n_f": N_F, "freqs_hz": ds.freqs_hz.tolist()},
+        **spec.to_dict(), "features": {"n_f": N_F, "freqs_hz": ds.freqs_hz.tolist()},
         "architecture": cfg.architecture(),
         "parameters": sum(p.numel() for p in resnet1d(spec.n_classes, **cfg.architecture()).parameters()),
         "checkpoint": f"{spec.name}/best.ckpt", "best": {"val_loss": float(best.best_model_score), "step": best_step},
@@ -251,7 +245,3 @@ def bundle_entry(run: dict, best, step: int) -> dict:
         "precision": run["trainer"]["precision"],
     }
 
-
-def run(args) -> int:
-    fit(prepare(args), args.audit)
-    return 0

@@ -1,0 +1,121 @@
+"""Point-source pressure at the receiver, summed over the trapped modes.
+
+KRAKEN FIELD's normalization (pressure re the free-field value at 1 m, so TL = -20 log10|p|
+dB re 1 m), with its convention exp(-i k r), Im k < 0, and no 1/rho(z_s) factor:
+
+    p(f, z_s, r) = i sqrt(2 pi) exp(i pi/4) sum_m phi_m(z_s) phi_m(z_r) exp(-i k_m r) / sqrt(k_m r)
+
+The phase k r reaches 1.7e4 rad at 20 km, so it is formed in float64 (complex128); only the
+final sum is complex64.
+"""
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+from numba import njit
+
+from datagen.common.errors import ConfigError, check_range
+from datagen.physics.environment import Environment
+from datagen.physics.modes import Modes, solve
+
+KRAKEN_FIELD_FACTOR = 1j * np.sqrt(2 * np.pi) * np.exp(1j * np.pi / 4)
+
+
+def check_positions(env: Environment, source_depths_m, ranges_m, depth_field="source_depths",
+                    range_field="ranges", range_unit=("m", 1.0)):
+    """Sources must sit in the water (0, depth) and ranges be positive, before any work. Errors
+    name the caller's fields; range_unit (name, metres per unit) says how the user gave ranges."""
+    for i, z in enumerate(np.atleast_1d(source_depths_m)):
+        check_range(f"{depth_field}[{i}]", z, 0, env.water_depth_m, lo_open=True, hi_open=True,
+                    unit=f"m (in the water of depth {env.water_depth_m:g} m)")
+    unit, per = range_unit
+    for i, r in enumerate(np.atleast_1d(ranges_m)):
+        check_range(f"{range_field}[{i}]", r / per, 0, None, lo_open=True, unit=unit)
+
+
+@njit(cache=True)
+def _phasor_kernel(k, r, weight, out):
+    """out[f, m, j] = weight[j] exp(-i k r_j) / sqrt(k), complex64, from a complex128 running
+    product: exp(-i k dr) is recomputed only where the range step changes."""
+    F, M = k.shape
+    for f in range(F):
+        for m in range(M):
+            km = k[f, m]
+            if km == 0:
+                out[f, m, :] = 0
+                continue
+            ph = cmath.exp(-1j * km * r[0]) / cmath.sqrt(km)
+            dr, step = 0.0, 1.0 + 0j
+            for j in range(len(r)):
+                if j > 0:
+                    if r[j] - r[j - 1] != dr:
+                        dr = r[j] - r[j - 1]
+                        step = cmath.exp(-1j * km * dr)
+                    ph *= step
+                out[f, m, j] = weight[j] * ph
+
+
+def range_phasors(k, ranges_m) -> np.ndarray:
+    """KRAKEN's range factor i sqrt(2 pi) exp(i pi/4) exp(-i k r) / sqrt(k r) for k (F, M) and
+    ranges (R,) -> (F, M, R) complex64; the phase is carried in float64 (rounding grows as
+    R * 1e-16 along the grid) and only the result is rounded to single precision."""
+    k = np.ascontiguousarray(np.atleast_2d(k), dtype=np.complex128)
+    r = np.ascontiguousarray(ranges_m, dtype=np.float64)
+    out = np.empty(k.shape + r.shape, np.complex64)
+    _phasor_kernel(k, r, KRAKEN_FIELD_FACTOR / np.sqrt(r), out)
+    return out
+
+
+@njit(cache=True)
+def _modulus_kernel(p, out):
+    """(F, Z, 2R) interleaved re/im -> |p| as (Z, R, F), in one pass."""
+    F, Z, R2 = p.shape
+    for f in range(F):
+        for z in range(Z):
+            for j in range(R2 // 2):
+                re, im = p[f, z, 2 * j], p[f, z, 2 * j + 1]
+                out[z, j, f] = math.sqrt(re * re + im * im)
+
+
+def _modal_sum(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
+    """(F, Z, 2R) float32: real and imaginary parts of the field, interleaved along ranges."""
+    phi = modes.shapes(np.append(np.asarray(source_depths_m, float), modes.env.receiver_depth_m))
+    amp = phi[:, :, :-1] * phi[:, :, -1:]  # (F, M, Z): phi(z_s) phi(z_r), real
+    ph = range_phasors(modes.k, ranges_m)  # (F, M, R)
+    # real amplitudes times complex phasors: one real matmul over interleaved (re, im) pairs
+    return np.matmul(amp.transpose(0, 2, 1).astype(np.float32), ph.view(np.float32))
+
+
+def pressure_from_modes(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
+    """Field (Z, R, F) complex64 from already solved modes: one spectrum per (source depth, range),
+    frequency last, the layout of the features, the shards and every caller."""
+    return np.ascontiguousarray(_modal_sum(modes, source_depths_m, ranges_m).view(np.complex64).transpose(1, 2, 0))
+
+
+def magnitudes_from_modes(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
+    """|p| as samples (Z, R, F) float32: one spectrum per (source depth, range), frequency last,
+    the layout the features (Eqs. 2-4) and the shards use."""
+    p = _modal_sum(modes, source_depths_m, ranges_m)
+    out = np.empty((p.shape[1], p.shape[2] // 2, p.shape[0]), np.float32)
+    _modulus_kernel(p, out)
+    return out
+
+
+def pressure(env: Environment, freqs_hz, source_depths_m, ranges_m) -> np.ndarray:
+    """Complex pressure (Z, R, F) complex64 at the receiver for every source depth (m), range (m)
+    and frequency (Hz)."""
+    freqs_hz = np.atleast_1d(np.asarray(freqs_hz, float))
+    if len(freqs_hz) == 0:
+        raise ConfigError("freqs", [], "at least one frequency")
+    for i, f in enumerate(freqs_hz):
+        check_range(f"freqs[{i}]", f, 0, None, lo_open=True, unit="Hz")
+    check_positions(env, source_depths_m, ranges_m)
+    return pressure_from_modes(solve(env, freqs_hz), source_depths_m, ranges_m)
+
+
+def transmission_loss_db(p) -> np.ndarray:
+    """TL = -20 log10 |p| (dB re 1 m); an exact zero gives +inf."""
+    with np.errstate(divide="ignore"):
+        return -20 * np.log10(np.abs(p))

@@ -1,0 +1,120 @@
+"""Input features of Niu et al. 2019, Sec. II A: magnitudes (Eq. 2), min-max normalization (Eq. 3),
+piecewise normalization by each segment's maximum (Eq. 4).
+
+Frequency is the last axis; any leading axes are samples. Eq. 2 takes the magnitude of whatever comes
+in: |x| of complex input, and of real input too, so a signed spectrum (a real part, say) gives the
+features of its magnitude, never other ones.
+
+Segments (Eq. 4). The last axis is cut into segments of n_f elements from the first frequency on;
+a remainder shorter than n_f is MERGED INTO THE LAST SEGMENT instead of forming a segment of its own.
+With 101 frequencies and n_f = 20 the segments are 20, 20, 20, 20 and 21 elements (100-119, ...,
+180-200 Hz). Read literally, Eq. 4 would make a sixth segment of the single 200 Hz element, and an
+element divided by its own maximum is 1 whenever it is nonzero: that feature would carry nothing but
+"is 200 Hz the global minimum". Merging keeps the 200 Hz magnitude as information, and the point of
+Eq. 4, removing a source spectrum |S(f)| that is constant within each segment, still holds segment by
+segment. Fewer than n_f frequencies make one segment.
+
+What is removed exactly: a positive factor common to all frequencies and an additive offset (Eq. 3);
+a positive factor per segment is removed exactly by `piecewise` alone, and by `features` when
+min(q) = 0, since Eq. 3 subtracts the global minimum before Eq. 4 divides segment by segment.
+
+Degenerate inputs give 0, never NaN or inf: a constant vector has q - min(q) = 0 and gives all zeros
+(Eq. 3 would be 0/0), and so does every segment whose maximum after Eq. 3 is 0 (Eq. 4 would be 0/0).
+Elsewhere every segment's maximum is exactly 1. NaN or inf in a sample is never hidden as a 0: NaN
+makes the whole sample NaN (in `features`, `minmax` and `piecewise` alike), inf gives NaN where it
+stands.
+
+Arithmetic is float32 (float64 for float64/complex128 input); the result is cast to `dtype`
+(float16 conversions go through `datagen.common.float16`, an order of magnitude faster than numpy's).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from datagen.common.errors import ConfigError
+from datagen.common.float16 import to_float16, to_float32
+
+N_F = 20  #: segment length of the paper (Sec. II A)
+_CHUNK_ROWS = 8192  # rows per pass: keeps each pass in cache (about 3 MB at 101 float32)
+
+
+def segments(n_freqs: int, n_f: int = N_F) -> np.ndarray:
+    """Start index of every Eq. 4 segment over n_freqs frequencies (remainder merged into the last)."""
+    n_f = _check_n_f(n_f)
+    return n_f * np.arange(max(n_freqs // n_f, 1))
+
+
+def features(x, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
+    """Eqs. 2-4: piecewise(minmax(|x|), n_f), computed in one pass.
+
+    Since Eq. 3 is an affine map with a positive slope, Eq. 4 of its output equals
+    (q - min q) / (max_segment q - min q): the global maximum cancels, so it is never computed.
+    """
+    return _normalize(x, n_f, subtract_min=True, dtype=dtype)
+
+
+def minmax(q, dtype=np.float32) -> np.ndarray:
+    """Eq. 3: (q - min q) / max(q - min q) over the last axis; a constant vector gives 0."""
+    return _normalize(q, None, subtract_min=True, dtype=dtype)
+
+
+def piecewise(q_tilde, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
+    """Eq. 4: each segment divided by its maximum; a segment whose maximum is <= 0 gives 0.
+
+    Meant for the non-negative output of `minmax`.
+    """
+    return _normalize(q_tilde, n_f, subtract_min=False, dtype=dtype)
+
+
+def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
+    """n_f None: the whole last axis is one segment."""
+    dtype = _check_dtype(dtype)
+    n_freqs = _n_freqs(x)
+    starts = np.zeros(1, int) if n_f is None else segments(n_freqs, n_f)
+    lengths = np.diff(np.append(starts, n_freqs))
+    x = np.asarray(x)
+    rows = x.reshape(-1, n_freqs)
+    work = np.float64 if x.dtype in (np.float64, np.complex128) else np.float32
+    out = np.empty(rows.shape, dtype)
+    for i in range(0, len(rows), _CHUNK_ROWS):
+        # Magnitude and cast per block, not for the whole array: a float16 -> float32 cast or
+        # a complex abs of the whole input would be a second full pass through memory.
+        block = rows[i:i + _CHUNK_ROWS]
+        if block.dtype == np.float16:
+            block = to_float32(block)
+            np.abs(block, out=block)  # Eq. 2, in place on the fresh float32 copy
+        else:
+            block = np.abs(block).astype(work, copy=False)  # Eq. 2, for real input too
+        peak = np.maximum.reduceat(block, starts, axis=1)
+        if subtract_min:
+            low = block.min(axis=1, keepdims=True)
+            block = block - low
+            peak -= low  # rounding is monotonic, so this is exactly max(block - low)
+        # x / inf = 0 turns a zero peak into zeros without a 0/0; a NaN peak stays NaN, so its
+        # segment does (without the min, nothing else spreads it: that is done below)
+        peak[peak <= 0] = np.inf
+        result = block / np.repeat(peak, lengths, axis=1)
+        if not subtract_min:
+            result[np.isnan(peak).any(axis=1)] = np.nan
+        out[i:i + _CHUNK_ROWS] = to_float16(result) if dtype == np.float16 else result
+    return out.reshape(x.shape)
+
+
+def _n_freqs(x) -> int:
+    shape = np.shape(x)
+    if len(shape) == 0 or shape[-1] == 0:
+        raise ConfigError("features input shape", shape, "at least one frequency on the last axis")
+    return shape[-1]
+
+
+def _check_n_f(n_f) -> int:
+    if isinstance(n_f, bool) or not isinstance(n_f, (int, np.integer)) or n_f < 1:
+        raise ConfigError("n_f", n_f, "an integer >= 1 (segment length in frequencies)")
+    return int(n_f)
+
+
+def _check_dtype(dtype) -> np.dtype:
+    d = np.dtype(dtype)
+    if d not in (np.float16, np.float32, np.float64):
+        raise ConfigError("dtype", str(d), "float16, float32 or float64")
+    return d

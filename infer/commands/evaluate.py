@@ -1,0 +1,26 @@
+"""`python -m infer evaluate --models runs/ --data DIR --out report/`: the paper's tests (infer.evaluate)."""
+from __future__ import annotations
+
+from datagen.common.errors import ConfigError
+
+
+def add_arguments(p):
+    p.add_argument("--models", required=True, help="the bundle: a runs directory with models.json (python -m train all)")
+    p.add_argument("--data", required=True, help="the dataset with its evaluation sets (python -m datagen generate)")
+    p.add_argument("--out", required=True, help="report directory: metrics.json, README.md, PNGs")
+    p.add_argument("--backend", choices=("torch", "onnx", "onnx-int8"), default="torch")
+    p.add_argument("--compare", default=None, metavar="BUNDLE",
+                   help="a second bundle (e.g. noise-augmented models) whose SNR curves Fig. 10 shows beside; "
+                        "it needs only ResNet50-1 and the ResNet50-2-2 pair")
+    p.add_argument("--baseline", choices=("mfp",), default=None, help="also run the matched-field baselines (infer.mfp)")
+    p.add_argument("--replicas", default=None, help="--baseline mfp: the replica database (default: --data's training shards)")
+    p.add_argument("--focalize", type=int, default=1, metavar="N",
+                   help="--baseline mfp: focalized MFP on N samples per case (default 1; about 30 s each)")
+
+
+def run(args) -> int:
+    from infer.evaluate import evaluate
+    if args.baseline is None and (args.replicas or args.focalize != 1):
+        raise ConfigError("--replicas/--focalize", args.replicas or args.focalize, "given with --baseline mfp")
+    evaluate(args.models, args.data, args.out, args.backend, args.compare, args.baseline, args.replicas, args.focalize)
+    return 0

@@ -1,0 +1,1 @@
+"""The `python -m oceanloc` commands: argparse adapters over oceanloc.job."""

@@ -1,0 +1,71 @@
+"""The LightningModule of one classifier of Table 3: the network, its loss, metrics and schedule.
+
+Loss: the averaged cross-entropy of Eq. 12 over the model's K classes. Metrics, on the validation
+set: val_loss (Eq. 12), val_acc (Eq. 9) and, for the range and depth models, val_mae (Eq. 10) of
+the predicted class value, in km for range and m for depth; all averaged over every rank
+(sync_dist). The optimizer (the paper names none): AdamW with a linear warm-up over
+warmup_fraction of the steps, then a cosine decay to min_lr_fraction of the peak, stepped per batch.
+"""
+from __future__ import annotations
+
+import math
+
+import lightning as L
+import torch
+from torch import nn
+
+from datagen.problem.labels import ModelSpec
+from train.resnet1d import resnet1d
+
+
+def warmup_cosine(step: int, total: int, warmup: int, floor: float) -> float:
+    """Learning-rate factor at `step`: linear from 0 over `warmup` steps, then cosine to `floor`."""
+    if step < warmup:
+        return (step + 1) / warmup
+    t = min(1.0, (step - warmup) / max(1, total - warmup))
+    return floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * t))
+
+
+class Classifier(L.LightningModule):
+    def __init__(self, spec: dict, architecture: dict, lr: float, weight_decay: float, total_steps: int,
+                 warmup_fraction: float, min_lr_fraction: float):
+        super().__init__()
+        self.save_hyperparameters()  # a checkpoint alone rebuilds the model
+        self.spec = ModelSpec.from_dict(spec)
+        self.net = resnet1d(self.spec.n_classes, **architecture)
+        self.loss = nn.CrossEntropyLoss()
+        # class index -> value in km (range) or m (depth), for the MAE of Eq. 10
+        if self.spec.task in ("range", "depth"):
+            scale = 1e-3 if self.spec.task == "range" else 1.0
+            values = (self.spec.first_m + self.spec.step_m * torch.arange(self.spec.n_classes)) * scale
+            self.register_buffer("class_values", values.float(), persistent=False)
+            self.mae_unit = "km" if self.spec.task == "range" else "m"
+
+    def forward(self, x):
+        return self.net(x)
+
+    def training_step(self, batch, batch_idx):
+        x, y, _ = batch
+        loss = self.loss(self(x), y)
+        self.log("train_loss", loss, prog_bar=True)
+        return loss
+
+    def validation_step(self, batch, batch_idx):
+        x, y, true_m = batch
+        logits = self(x)
+        n = len(y)
+        self.log("val_loss", self.loss(logits, y), sync_dist=True, batch_size=n)
+        pred = logits.argmax(1)
+        self.log("val_acc", (pred == y).float().mean(), sync_dist=True, batch_size=n)
+        if self.spec.task in ("range", "depth"):
+            scale = 1e-3 if self.spec.task == "range" else 1.0
+            mae = (self.class_values[pred] - true_m * scale).abs().mean()
+            self.log(f"val_mae_{self.mae_unit}", mae, sync_dist=True, batch_size=n)
+
+    def configure_optimizers(self):
+        h = self.hparams
+        opt = torch.optim.AdamW(self.parameters(), lr=h.lr, weight_decay=h.weight_decay)
+        warmup = max(1, round(h.warmup_fraction * h.total_steps))
+        sched = torch.optim.lr_scheduler.LambdaLR(
+            opt, lambda s: warmup_cosine(s, h.total_steps, warmup, h.min_lr_fraction))
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
