@@ -52,7 +52,7 @@ FORBIDDEN = {
     "datagen.physics": ("ray", "torch"),
     "infer": ("lightning",),  # a bundle loads as plain nn.Modules
 }
-ARGPARSE_HOMES = ("datagen.common.cli",)  # besides */cli.py and */commands/
+ARGPARSE_HOMES = ("datagen.common.cli",)  # edges besides */cli.py, */__main__.py and */commands/: argparse allowed
 
 
 def module_name(path: Path, root: Path) -> str:
@@ -93,7 +93,7 @@ def violations(root: Path) -> list[str]:
             name = module_name(path, root)
             allowed = rule(RULES, name)
             forbidden = rule(FORBIDDEN, name) or ()
-            argparse_ok = path.name == "cli.py" or ".commands" in name or name in ARGPARSE_HOMES
+            edge = path.name in ("cli.py", "__main__.py") or ".commands" in name or name in ARGPARSE_HOMES
             for line, mod in imports(path, name):
                 where = f"{path.relative_to(root)}:{line}: {name} imports {mod}"
                 top = mod.split(".")[0]
@@ -101,9 +101,11 @@ def violations(root: Path) -> list[str]:
                     continue
                 if top in PACKAGES and not any(within(mod, a) for a in allowed):
                     found.append(where)
+                elif top in PACKAGES and not edge and (".commands" in mod or mod.endswith(".cli")):
+                    found.append(where + " (a library module imports a command)")
                 elif any(within(mod, f) for f in forbidden):
                     found.append(where + " (forbidden in this layer)")
-                elif top == "argparse" and not argparse_ok:
+                elif top == "argparse" and not edge:
                     found.append(where + " (argparse only in cli.py and commands/)")
     return found
 
@@ -121,8 +123,11 @@ def test_a_wrong_import_is_refused(tmp_path):
     job.write_text(job.read_text() + "\nfrom train.commands import fit\n")
     cascade = tmp_path / "infer" / "cascade.py"
     cascade.write_text(cascade.read_text() + "\nimport lightning\n")
+    evaluate = tmp_path / "infer" / "evaluate.py"
+    evaluate.write_text(evaluate.read_text() + "\nfrom infer.commands.flags import add_bundle_flag\n")
     found = violations(tmp_path)
-    assert len(found) == 3
+    assert len(found) == 4
+    assert any("infer.evaluate imports infer.commands.flags (a library module imports a command)" in f for f in found)
     assert any("datagen.physics.modes imports datagen.generation.plan" in f for f in found)
     assert any("oceanloc.job imports train.commands" in f for f in found)
     assert any("infer.cascade imports lightning" in f for f in found)

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 
-
 def run_trial(bundle, out, *extra):
     from infer.cli import main
     return main(["trial", "--models", str(bundle), "--out", str(out), "--pulses", "5", "--interval-s", "12", *extra])

@@ -3,9 +3,11 @@ set and store it in the bundle (infer.calibration.calibrate_bundle), printing th
 ECE before and after."""
 from __future__ import annotations
 
+from infer.commands.flags import add_bundle_flag
+
 
 def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
+    add_bundle_flag(p)
     p.add_argument("--data", required=True, help="the dataset it was trained on (its eval/validation.tar)")
 
 

@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 from datagen.common.errors import ConfigError
+from infer.commands.flags import add_backend_flag, add_bundle_flag
 
 
 def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle: a runs directory with models.json (python -m train all)")
+    add_bundle_flag(p)
     p.add_argument("--data", required=True, help="the dataset with its evaluation sets (python -m datagen generate)")
     p.add_argument("--out", required=True, help="report directory: metrics.json, README.md, PNGs")
-    p.add_argument("--backend", choices=("torch", "onnx", "onnx-int8"), default="torch")
+    add_backend_flag(p)
     p.add_argument("--compare", default=None, metavar="BUNDLE",
                    help="a second bundle (e.g. noise-augmented models) whose SNR curves Fig. 10 shows beside; "
                         "it needs only ResNet50-1 and the ResNet50-2-2 pair")

@@ -2,9 +2,11 @@
 (infer.export)."""
 from __future__ import annotations
 
+from infer.commands.flags import add_bundle_flag
+
 
 def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
+    add_bundle_flag(p)
     p.add_argument("--format", choices=("onnx",), default="onnx")
     p.add_argument("--quantize", choices=("int8",), default=None,
                    help="also write OUT/onnx-int8/ (static int8, calibrated on --data's validation set) and its "

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from infer.cascade import BACKENDS
+from infer.commands.flags import add_backend_flag, add_bundle_flag
 
 
 def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
+    add_bundle_flag(p)
     p.add_argument("--input", required=True,
                    help=".npy of spectra, frequency last (complex or magnitudes); or a time series: .wav, or .npy with --fs")
     p.add_argument("--fs", type=float, default=None, metavar="HZ", help="the input .npy is a time series sampled at HZ")
@@ -18,7 +18,7 @@ def add_arguments(p):
                    help="time series: pulse onset this far above the noise floor (default 10 dB)")
     p.add_argument("--out", required=True, help="result .json (a .csv is written beside it)")
     p.add_argument("--freqs", default=None, metavar="LO:HI:STEP", help="the input's frequencies in Hz, checked against the bundle's")
-    p.add_argument("--backend", choices=BACKENDS, default="torch")
+    add_backend_flag(p)
 
 
 def run(args) -> int:

@@ -1,19 +1,19 @@
 """`python -m infer trial --models runs/ --out DIR`: the synthetic sea trial (infer.trial.run_trial)."""
 from __future__ import annotations
 
-from infer.cascade import BACKENDS
+from infer.commands.flags import add_backend_flag, add_bundle_flag
 from infer.trial import INTERVAL_S, PULSES, SEED, SNR_DB
 
 
 def add_arguments(p):
-    p.add_argument("--models", required=True, help="the bundle (a runs directory with models.json)")
+    add_bundle_flag(p)
     p.add_argument("--out", required=True, help="trial directory: trial.wav, truth.csv, metrics.json, PNGs")
     p.add_argument("--seed", type=int, default=SEED, help=f"everything random in the trial (default {SEED})")
     p.add_argument("--pulses", type=int, default=PULSES, help=f"pulses (default {PULSES}: the paper's)")
     p.add_argument("--interval-s", type=float, default=INTERVAL_S, help=f"s between pulses (default {INTERVAL_S:g})")
     p.add_argument("--snr-near", type=float, default=SNR_DB[0], help=f"in-band SNR (dB, Eq. 13) at 3 km (default {SNR_DB[0]:g})")
     p.add_argument("--snr-far", type=float, default=SNR_DB[1], help=f"in-band SNR (dB) at 16 km (default {SNR_DB[1]:g})")
-    p.add_argument("--backend", choices=BACKENDS, default="torch")
+    add_backend_flag(p)
     p.add_argument("--baseline", choices=("mfp",), default=None, help="also localize with the matched-field baselines")
     p.add_argument("--data", default=None, help="with --baseline mfp: the dataset whose training shards are the replicas")
     p.add_argument("--focalize", type=int, default=4, metavar="N",
