@@ -85,7 +85,7 @@ def global_batches(ds, plan, open_shards=16, buffer=BUFFER):
     for r in range(plan.world_size):
         streams = [iter(Stream(str(ds.root), plan, plan.slot(r, k), buffer=buffer, open_shards=open_shards))
                    for k in range(w)]
-        order = np.diff([plan.done_per_worker(r, n) for n in range(plan.steps + 1)], axis=0).argmax(1)
+        order = np.diff([plan.done_per_worker(r, n)[0] for n in range(plan.steps + 1)], axis=0).argmax(1)
         per_rank.append([(k, next(streams[k])) for k in order])
     return [[per_rank[r][i] for r in range(plan.world_size)] for i in range(plan.steps)]
 
@@ -134,15 +134,29 @@ def test_skip_resumes_exactly_where_the_epoch_was(tiny_dataset):
     ds = Dataset(tiny_dataset[0])
     plan = EpochPlan.of(ds, "ResNet50-1", 96, world_size=1, workers=2, seed=1, epoch=4)
     full = [list(Stream(str(ds.root), plan, s, buffer=BUFFER)) for s in range(2)]
-    done = plan.done_per_worker(0, 51)
-    assert done == [26, 25]
+    done, first = plan.done_per_worker(0, 51)
+    assert done == [26, 25] and first == 1
     rest = [list(Stream(str(ds.root), plan, s, buffer=BUFFER, skip=d)) for s, d in enumerate(done)]
     for s in range(2):
         assert ids(rest[s]) == ids(full[s][done[s]:])
         np.testing.assert_array_equal(np.stack([b.features for b in rest[s]]),
                                       np.stack([b.features for b in full[s][done[s]:]]))
     uneven = EpochPlan(plan.model, 0, 0, 96, 1, 3, plan.assignment[:1] * 3, (2, 5, 3))
-    assert uneven.done_per_worker(0, 10) == [2, 5, 3] and uneven.done_per_worker(0, 7) == [2, 3, 2]
+    assert uneven.done_per_worker(0, 10) == ([2, 5, 3], 2) and uneven.done_per_worker(0, 7) == ([2, 3, 2], 2)
+    assert uneven.done_per_worker(0, 6) == ([2, 2, 2], 0)  # the next batch is worker 0's, though it has no more
+
+
+def test_augmented_noise_is_the_same_after_a_skip(tiny_dataset):
+    """Noise is drawn per batch: a slot fast-forwarded past k batches gives exactly the noisy features
+    batches k.. of an uninterrupted slot had."""
+    ds = Dataset(tiny_dataset[0])
+    plan = EpochPlan.of(ds, "ResNet50-2-2-R", 96, seed=2)
+    noisy = Augment(snr_db=(5.0, 15.0), spectrum=True)
+    full = list(Stream(str(ds.root), plan, 0, buffer=BUFFER, augment=noisy))
+    rest = list(Stream(str(ds.root), plan, 0, buffer=BUFFER, augment=noisy, skip=7))
+    np.testing.assert_array_equal(np.stack([b.features for b in rest]), np.stack([b.features for b in full[7:]]))
+    clean = list(Stream(str(ds.root), plan, 0, buffer=BUFFER, skip=7))
+    assert not np.allclose(clean[0].features, rest[0].features)  # the noise is there
 
 
 def test_augmentation_gives_the_requested_snr_on_average(tiny_dataset):
@@ -190,3 +204,23 @@ def test_interleave_keeps_the_block_mix_while_units_finish_and_open():
     windows = np.lib.stride_tricks.sliding_window_view(blocks[: 3 * len(blocks) // 4], 112)[::56]
     share = np.stack([(windows == b).mean(1) for b in range(7)], axis=1)
     assert np.abs(share - 1 / 7).max() <= 0.16, np.abs(share - 1 / 7).max()
+
+
+@pytest.mark.parametrize("bad", [False, True])
+def test_skip_policy_rereads_only_after_a_bad_shard(copy_dataset, monkeypatch, bad):
+    """errors="skip" reads a slot's units a second time only to make up for a skipped shard."""
+    from datagen.dataset import stream as stream_module
+    root = copy_dataset()
+    plan = EpochPlan.of(Dataset(root), "ResNet50-2-2-R", 96, seed=0)
+    if bad:
+        shard = plan.assignment[0][0].path
+        (root / shard).write_bytes((root / shard).read_bytes()[:3000])
+    opened = []
+    real = stream_module.unit_records
+    monkeypatch.setattr(stream_module, "unit_records", lambda ds, u: opened.append(u) or real(ds, u))
+    got = list(Stream(str(root), plan, 0, buffer=BUFFER, errors="skip"))
+    units = len(plan.assignment[0])
+    if bad:
+        assert len(opened) > units and len(got) <= plan.quota[0]
+    else:
+        assert len(opened) == units and len(got) == plan.quota[0]

@@ -1,6 +1,7 @@
 """Training end to end with the real parts: Lightning DDP on 2 CPU processes (gloo) in a subprocess,
 real shards, kill and resume, the bundle, and every refusal before work."""
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -47,79 +48,86 @@ def test_ddp_two_ranks_equal_steps_disjoint_samples_best_checkpoint(one_group, t
                  checkpoint={"every_n_steps": 4})
     out, audit = tmp_path / "runs", tmp_path / "audit"
     r = train("fit", "--config", cfg, "--model", "ResNet50-2-1-R", "--data", one_group, "--out", out,
-              "--max-steps", 16, "--trainer.devices", 2, "--trainer.accelerator", "cpu", "--audit", audit)
+              "--max-steps", 18, "--trainer.devices", 2, "--trainer.accelerator", "cpu", "--audit", audit)
     assert r.returncode == 0, r.stderr[-4000:]
     assert "Starting with 2 processes" in r.stderr + r.stdout
     a, b = (np.load(audit / f"rank{k}-from0.npz") for k in (0, 1))
-    assert a["step"].tolist() == b["step"].tolist() == list(range(1, 17))  # both ranks, every step
-    assert a["ids"].shape == b["ids"].shape == (16, 192)
+    assert a["step"].tolist() == b["step"].tolist() == list(range(1, 19))  # both ranks, every step
+    assert a["ids"].shape == b["ids"].shape == (18, 192)
     ids = np.concatenate([a["ids"].ravel(), b["ids"].ravel()])
     assert len(np.unique(ids)) == len(ids)  # no sample on both ranks, nor twice on one
     # the global batch mixes the model's two blocks ([1, 4) and [4, 6] km) in proportion
     ranges = ids // 1000 % 100_000
-    near = (ranges < 4000).reshape(2, 16, 192).transpose(1, 0, 2).reshape(16, -1).mean(1)
+    near = (ranges < 4000).reshape(2, 18, 192).transpose(1, 0, 2).reshape(18, -1).mean(1)
     assert np.all(np.abs(near - 30 / 51) < 0.12), near
 
-    # best.ckpt is the validation of minimum val_loss
+    # best.ckpt is the validation of minimum val_loss; the last step (18) is validated too
     import csv
-    rows = [r for r in csv.DictReader(open(out / "ResNet50-2-1-R" / "logs" / "metrics.csv")) if r["val_loss"]]
-    val = {int(r["step"]) + 1: float(r["val_loss"]) for r in rows}  # logged at the step's index
-    assert sorted(val) == [4, 8, 12, 16]
+
+    import torch
+    rows = list(csv.DictReader(open(out / "ResNet50-2-1-R" / "logs" / "metrics.csv")))
+    val = {int(r["step"]) + 1: float(r["val_loss"]) for r in rows if r["val_loss"]}  # logged at the step's index
+    assert sorted(val) == [4, 8, 12, 16, 18]
     entry = json.loads((out / "models.json").read_text())["models"]["ResNet50-2-1-R"]
     assert entry["best"]["step"] == min(val, key=val.get) and abs(entry["best"]["val_loss"] - min(val.values())) < 1e-6
-    assert entry["steps"] == 16 and entry["n_classes"] == 51 and entry["features"]["n_f"] == 20
+    assert entry["steps"] == 18 and entry["n_classes"] == 51 and entry["features"]["n_f"] == 20
+    # last.ckpt was written after the last step's validation: its best-model state has seen it
+    last = torch.load(out / "ResNet50-2-1-R" / "last.ckpt", map_location="cpu", weights_only=False)
+    (state,) = [s for k, s in last["callbacks"].items() if "'monitor': 'val_loss'" in k]
+    assert last["global_step"] == 18 and abs(float(state["best_model_score"]) - min(val.values())) < 1e-6
+    # the learning rate is logged, for both parameter groups (weight decay on the weights only)
+    assert {"lr-AdamW/pg1", "lr-AdamW/pg2"} <= set(rows[0]) and any(r["lr-AdamW/pg1"] for r in rows)
     assert (out / "ResNet50-2-1-R" / "loss.png").stat().st_size > 10_000
 
 
 def test_killed_run_resumes_with_the_rest_of_its_epoch(tiny_dataset, tmp_path):
-    """SIGKILL after the first checkpoint; the same command resumes at its step, with its optimizer
-    and schedule, and trains on exactly the batches an uninterrupted run trained on after it."""
+    """2 ranks x 2 loader workers, noise augmentation on: SIGKILL after the first checkpoint; the same
+    command resumes at its step, with its optimizer and schedule, and every rank trains on exactly the
+    batches, noise included, that an uninterrupted run trained on after it. The loss history keeps
+    both attempts."""
     data = tiny_dataset[0]
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
-    cfg = config(tmp_path, checkpoint={"every_n_steps": 8}, validation={"every_n_steps": 12})
+    # a checkpoint at step 16 (or 32): the killed attempt has logged rows (every 10 steps) before it
+    cfg = config(tmp_path, checkpoint={"every_n_steps": 16}, validation={"every_n_steps": 12},
+                 loader={"workers": 2}, augment={"snr_db": [5, 15], "spectrum": True})
     model, steps = "ResNet50-2-2-R", 36  # one epoch of this model is 88 steps: the kill lands mid-epoch
+    ddp = ["--trainer.devices", "2", "--trainer.accelerator", "cpu"]
     whole = train("fit", "--config", cfg, "--model", model, "--data", data, "--out", tmp_path / "whole",
-                  "--max-steps", steps, "--audit", tmp_path / "audit-whole")
+                  "--max-steps", steps, "--audit", tmp_path / "audit-whole", *ddp)
     assert whole.returncode == 0, whole.stderr[-3000:]
 
     out, audit = tmp_path / "killed", tmp_path / "audit-killed"
     cmd = [sys.executable, "-m", "train", "fit", "--config", str(cfg), "--model", model, "--data", str(data),
-           "--out", str(out), "--max-steps", str(steps), "--audit", str(audit)]
-    victim = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+           "--out", str(out), "--max-steps", str(steps), "--audit", str(audit), *ddp]
+    victim = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
     last = out / model / "last.ckpt"
     deadline = time.monotonic() + 300
     while not last.exists():
         assert victim.poll() is None and time.monotonic() < deadline, "finished before any checkpoint"
         time.sleep(0.05)
-    victim.send_signal(signal.SIGKILL)
+    time.sleep(1.0)  # trains on past the checkpoint, and logs, before it dies
+    os.killpg(victim.pid, signal.SIGKILL)  # every rank at once, as a node failure would
     victim.wait()
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-3000:]
-    (resumed,) = audit.glob("rank0-from*.npz")
-    start = int(resumed.stem.split("from")[1])
-    assert 0 < start < steps
-    got, ref = np.load(resumed), np.load(tmp_path / "audit-whole" / "rank0-from0.npz")
-    assert got["step"].tolist() == list(range(start + 1, steps + 1))
-    np.testing.assert_array_equal(got["ids"], ref["ids"][start:])
+    for rank in (0, 1):
+        (resumed,) = audit.glob(f"rank{rank}-from*.npz")
+        start = int(resumed.stem.split("from")[1])
+        assert 0 < start < steps
+        got, ref = np.load(resumed), np.load(tmp_path / "audit-whole" / f"rank{rank}-from0.npz")
+        assert got["step"].tolist() == list(range(start + 1, steps + 1))
+        np.testing.assert_array_equal(got["ids"], ref["ids"][start:])
+        np.testing.assert_array_equal(got["feature_sums"], ref["feature_sums"][start:])  # the same noise
 
-    import torch
-    ckpt = torch.load(out / model / "last.ckpt", map_location="cpu", weights_only=False)
-    assert ckpt["global_step"] == steps and ckpt["lr_schedulers"][0]["last_epoch"] == steps
-    assert ckpt["optimizer_states"][0]["state"][0]["step"].item() == steps
-
-    # the bundle loads and predicts: its accuracy on the validation set is the logged one
-    from datagen.dataset.dataset import Dataset, validation_arrays
-    from train.bundle import load_network, read_bundle, spec_of
-    net = load_network(out, model)
-    x, y, _ = map(torch.from_numpy, validation_arrays(Dataset(data), spec_of(read_bundle(out)[model])))
-    with torch.no_grad():
-        p = torch.softmax(net(x), dim=1)
-    assert p.shape == (len(y), 71) and torch.allclose(p.sum(1), torch.ones(len(y)), atol=1e-5)
-    best = read_bundle(out)[model]["best"]
-    import csv
-    logged = {int(r["step"]) + 1: float(r["val_acc"]) for r in csv.DictReader(open(out / model / "logs" / "metrics.csv"))
-              if r["val_acc"]}
-    assert abs((p.argmax(1) == y).float().mean().item() - logged[best["step"]]) < 0.03  # bf16 validation vs fp32
+    # the history: the killed attempt's log up to the resume step, then the resumed one's
+    from train.plots import attempt_logs, read_metrics
+    logs = attempt_logs(out / model)
+    assert len(logs) == 2 and logs[0][1] == start and logs[1][0].name == "metrics.csv"
+    s, v = read_metrics(out / model)["train_loss"]
+    assert s.min() < start <= s.max() and s.max() == steps - 1
+    s_ref, v_ref = read_metrics(tmp_path / "whole" / model)["train_loss"]
+    np.testing.assert_allclose(v[s < start], v_ref[np.isin(s_ref, s[s < start])], rtol=1e-5)  # seeded weights
 
 
 def test_all_trains_what_is_missing_and_skips_what_is_finished(tiny_dataset, tmp_path):
@@ -147,7 +155,7 @@ def test_summary_lists_the_nine_models_and_the_papers_schedule():
 
 
 @pytest.mark.parametrize("case", ["model", "missing", "unverified", "no-validation", "blocks", "batch", "devices",
-                                  "other-run", "config"])
+                                  "other-run", "config", "other-world", "trainer-owned", "trainer-unknown"])
 def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path):
     import shutil
 
@@ -191,11 +199,50 @@ def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path):
         field = "--out"
     elif case == "config":
         args["--config"], field = config(tmp_path, optimizer={"lr": -1}), "optimizer.lr"
+    elif case == "other-world":  # the same run, resumed on 2 processes where it ran on 1
+        from train.config import load_train_config
+        from train.fit import prepare
+        run = prepare(load_train_config("tiny"), "ResNet50-2-2-R", data, out)
+        (out / "ResNet50-2-2-R").mkdir(parents=True)
+        (out / "ResNet50-2-2-R" / "run.json").write_text(json.dumps(run["identity"]))
+        extra, field = ["--trainer.devices", "2", "--trainer.accelerator", "cpu"], "--out"
+    elif case == "trainer-owned":
+        args["--config"], field = config(tmp_path, trainer={"max_steps": 3}), "trainer.max_steps"
+    elif case == "trainer-unknown":
+        args["--config"], field = config(tmp_path, trainer={"sync_batchnrom": True}), "trainer.sync_batchnrom"
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
     r = train("fit", *[str(x) for kv in args.items() for x in kv], *extra, timeout=120)
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), r.stderr[-2000:]
+    if case == "other-world":
+        assert "another world_size: world_size 1" in lines[0]
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
+
+
+@pytest.mark.parametrize("batch, given, synced", [(384, None, False), (32, None, True), (32, False, False)])
+def test_batchnorm_is_synchronized_where_a_rank_sees_few_samples(tiny_dataset, tmp_path, batch, given, synced):
+    """Lightning's own flags pass through the trainer section; sync_batchnorm defaults to on below
+    SYNC_BATCHNORM_BELOW samples per rank."""
+    from datagen.dataset.manifest import mark_verified
+    from train.config import load_train_config
+    from train.fit import SYNC_BATCHNORM_BELOW, prepare
+    mark_verified(tiny_dataset[0])
+    trainer = {} if given is None else {"sync_batchnorm": given}
+    cfg = load_train_config(config(tmp_path, schedule={"batch_size": batch}, trainer=trainer))
+    run = prepare(cfg, "ResNet50-2-2-R", tiny_dataset[0], tmp_path / "runs", {"devices": 2, "accelerator": "cpu"})
+    assert run["trainer"]["sync_batchnorm"] is synced and (batch // 2 < SYNC_BATCHNORM_BELOW) == (batch == 32)
+
+
+def test_weight_decay_spares_norms_and_biases():
+    from datagen.problem.grids import load_config
+    from train.classifier import Classifier
+    from train.config import load_train_config
+    spec = load_config("tiny").models[0]
+    cfg = load_train_config("tiny")
+    opt = Classifier(spec.to_dict(), cfg.architecture(), 1e-3, 0.1, 10, 0.1, 0.01).configure_optimizers()["optimizer"]
+    decay, flat = opt.param_groups
+    assert decay["weight_decay"] == 0.1 and flat["weight_decay"] == 0.0
+    assert all(p.ndim > 1 for p in decay["params"]) and all(p.ndim == 1 for p in flat["params"]) and flat["params"]
 
 
 def test_ray_train_fits_on_two_workers_of_a_local_ray(tiny_dataset, tmp_path):

@@ -64,7 +64,12 @@ class Classifier(L.LightningModule):
 
     def configure_optimizers(self):
         h = self.hparams
-        opt = torch.optim.AdamW(self.parameters(), lr=h.lr, weight_decay=h.weight_decay)
+        # no decay on BatchNorm scales and shifts nor on biases (the 1-D parameters): decay there only
+        # pulls the normalization towards zero, it does not regularize the weights
+        decay = [p for p in self.parameters() if p.ndim > 1]
+        flat = [p for p in self.parameters() if p.ndim <= 1]
+        opt = torch.optim.AdamW([{"params": decay, "weight_decay": h.weight_decay},
+                                 {"params": flat, "weight_decay": 0.0}], lr=h.lr)
         warmup = max(1, round(h.warmup_fraction * h.total_steps))
         sched = torch.optim.lr_scheduler.LambdaLR(
             opt, lambda s: warmup_cosine(s, h.total_steps, warmup, h.min_lr_fraction))

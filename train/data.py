@@ -34,14 +34,18 @@ class RankStream(IterableDataset):
         self.buffer, self.open_shards, self.augment, self.errors = buffer, open_shards, augment, errors
 
     def __len__(self) -> int:
-        return self.plan.steps - self.done
+        # the whole epoch: Lightning counts a resumed epoch's batches on from the `done` it restored
+        return self.plan.steps
 
     def __iter__(self):
         info = get_worker_info()
         worker = 0 if info is None else info.id
-        skip = self.plan.done_per_worker(self.rank, self.done)[worker]
-        stream = Stream(self.root, self.plan, self.plan.slot(self.rank, worker), buffer=self.buffer,
-                        open_shards=self.open_shards, augment=self.augment, errors=self.errors, skip=skip)
+        done, first = self.plan.done_per_worker(self.rank, self.done)
+        # a new DataLoader asks its worker 0 first: it reads the slot whose batch comes next
+        slot_worker = (first + worker) % max(1, self.plan.workers)
+        stream = Stream(self.root, self.plan, self.plan.slot(self.rank, slot_worker), buffer=self.buffer,
+                        open_shards=self.open_shards, augment=self.augment, errors=self.errors,
+                        skip=done[slot_worker])
         for b in stream:
             yield torch.from_numpy(b.features), torch.from_numpy(b.label), torch.from_numpy(sample_ids(b))
 

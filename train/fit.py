@@ -48,6 +48,7 @@ def trainer_settings(cfg: TrainConfig, overrides: dict | None = None, ray: RayWo
     if unknown:
         raise ConfigError("trainer", unknown, f"keys of {list(TRAINER_KEYS)}")
     t = {**cfg.trainer, **{k: v for k, v in (overrides or {}).items() if v is not None}}
+    check_trainer_flags(t)
     t["num_nodes"] = _positive("--trainer.num_nodes", t["num_nodes"])
     accelerator = str(t["accelerator"])
     if accelerator not in ("auto", "cpu", "gpu", "cuda"):
@@ -72,6 +73,26 @@ def trainer_settings(cfg: TrainConfig, overrides: dict | None = None, ray: RayWo
     if t["strategy"] == "auto" and devices * t["num_nodes"] > 1:
         t["strategy"] = "ddp"
     return t
+
+
+#: Trainer arguments that `fit` sets itself (the schedule, validation, checkpoints, logging)
+FIT_OWNS = ("max_steps", "max_epochs", "min_steps", "min_epochs", "val_check_interval", "check_val_every_n_epoch",
+            "reload_dataloaders_every_n_epochs", "num_sanity_val_steps", "callbacks", "logger", "default_root_dir",
+            "enable_progress_bar", "enable_checkpointing", "plugins")
+#: below this many samples per rank and step, BatchNorm statistics are synchronized across ranks by default
+SYNC_BATCHNORM_BELOW = 32
+
+
+def check_trainer_flags(t: dict):
+    """Every key of the trainer section is a Lightning Trainer argument that `fit` does not set itself."""
+    import inspect
+
+    import lightning as L
+    known = set(inspect.signature(L.Trainer.__init__).parameters) - {"self"}
+    for key in t:
+        if key in FIT_OWNS or key not in known:
+            raise ConfigError(f"trainer.{key}", t[key], "a Lightning Trainer argument that fit does not set itself "
+                                                         f"(not one of {list(FIT_OWNS)})")
 
 
 def _positive(field, v) -> int:
@@ -110,18 +131,82 @@ def prepare(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None
     if cfg.batch_size % world:
         raise ConfigError("schedule.batch_size", cfg.batch_size, f"a multiple of the {world} processes "
                                                                   f"(devices x num_nodes)")
+    if "sync_batchnorm" not in settings:  # BatchNorm over a few samples a rank is noise: pool them
+        settings["sync_batchnorm"] = world > 1 and cfg.batch_size // world < SYNC_BATCHNORM_BELOW
     samples = ds.samples_of(spec.name)
     steps = cfg.steps(spec.task, samples) if max_steps is None else min(cfg.steps(spec.task, samples), max_steps)
     run_dir = Path(out) / spec.name
-    identity = {"model": spec.name, "config_hash": cfg.hash, "dataset_id": dataset_id(data), "steps": steps}
+    # the world size and the loader workers decide every epoch's plan: a resume on another refuses
+    identity = {"model": spec.name, "config_hash": cfg.hash, "dataset_id": dataset_id(data), "steps": steps,
+                "world_size": world, "loader_workers": cfg.workers}
     if (run_dir / "run.json").is_file():
         old = json.loads((run_dir / "run.json").read_text())
         if old != identity:
             diff = [k for k in identity if old.get(k) != identity[k]]
             raise ConfigError("--out", str(run_dir), f"a new run directory, or one of this same run to resume "
-                                                     f"(it holds a run with another {', '.join(diff)})")
+                                                     f"(it holds a run with another {', '.join(diff)}: "
+                                                     f"{', '.join(f'{k} {old.get(k)}' for k in diff)})")
     return {"cfg": cfg, "ds": ds, "spec": spec, "trainer": settings, "samples": samples, "steps": steps,
             "run_dir": run_dir, "identity": identity, "world": world}
+
+
+LOGS = "logs"  # OUT/<model>/logs/metrics.csv: this attempt's CSV log; metrics-attempt<N>.csv: earlier ones
+
+
+def init_seed(seed: int, model: str) -> int:
+    """The seed of a model's initial weights: the config's loader seed and the model's name."""
+    import zlib
+    return zlib.crc32(f"{seed}:{model}".encode())
+
+
+def keep_attempt_log(run_dir: Path):
+    """Before a resumed attempt logs (Lightning's CSV logger would start metrics.csv afresh), keep the
+    earlier attempt's log as metrics-attempt<N>-to<STEP>.csv, STEP the checkpoint this attempt resumes
+    from; train.plots merges them into one history."""
+    log, last = run_dir / LOGS / "metrics.csv", run_dir / "last.ckpt"
+    if log.is_file():
+        import torch
+        step = torch.load(last, map_location="cpu", weights_only=False, mmap=True)["global_step"] if last.is_file() else 0
+        n = len(list(log.parent.glob("metrics-attempt*.csv"))) + 1
+        log.rename(log.parent / f"metrics-attempt{n}-to{step}.csv")
+
+
+def lightning_callbacks():
+    """The callback classes of a fit (defined here so that importing this module needs no Lightning)."""
+    from lightning.pytorch.callbacks import Callback, Checkpoint
+
+    class FinalValidation(Callback):
+        """Validate at the last step too: Lightning validates when asked to stop, so ask at the last step."""
+
+        def __init__(self, steps: int):
+            self.steps = steps
+
+        def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
+            if trainer.global_step >= self.steps:
+                trainer.should_stop = True
+
+    class LastCheckpoint(Checkpoint):
+        """OUT/<model>/last.ckpt every `every` steps and at the last one, written after that step's
+        validation where there is one (a Checkpoint subclass runs after the best-model one), so that a
+        resume finds the step's best-model state in it."""
+
+        def __init__(self, path: Path, every: int, val_every: int, steps: int):
+            self.path, self.every, self.val_every, self.steps = path, every, val_every, steps
+
+        def validates(self, step: int) -> bool:
+            return step % self.val_every == 0 or step == self.steps
+
+        def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
+            step = trainer.global_step
+            if step % self.every == 0 and not self.validates(step):
+                trainer.save_checkpoint(self.path)
+
+        def on_validation_end(self, trainer, module):
+            step = trainer.global_step
+            if not trainer.sanity_checking and (step % self.every == 0 or step == self.steps):
+                trainer.save_checkpoint(self.path)
+
+    return FinalValidation, LastCheckpoint
 
 
 def add_progress(trainer_callbacks, name, steps, batch, every_s=5.0):
@@ -156,18 +241,20 @@ def add_audit(callbacks, audit_dir):
 
     class Audit(Callback):
         def on_train_start(self, trainer, module):  # after a resumed checkpoint is restored
-            self.start, self.steps, self.ids, self.labels = trainer.global_step, [], [], []
+            self.start, self.steps, self.ids, self.labels, self.sums = trainer.global_step, [], [], [], []
 
         def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
             self.steps.append(trainer.global_step)
             self.labels.append(batch[1].cpu().numpy())
             self.ids.append(batch[2].cpu().numpy())
+            self.sums.append(batch[0].double().sum(1).cpu().numpy())  # per sample: what its (noisy) features add to
 
         def on_fit_end(self, trainer, module):
             Path(audit_dir).mkdir(parents=True, exist_ok=True)
             np.savez(Path(audit_dir) / f"rank{trainer.global_rank}-from{self.start}.npz", step=np.array(self.steps),
                      ids=np.stack(self.ids) if self.ids else np.zeros((0, 0), np.int64),
-                     labels=np.stack(self.labels) if self.labels else np.zeros((0, 0), np.int64))
+                     labels=np.stack(self.labels) if self.labels else np.zeros((0, 0), np.int64),
+                     feature_sums=np.stack(self.sums) if self.sums else np.zeros((0, 0)))
 
     callbacks.append(Audit())
 
@@ -176,7 +263,12 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     """Train (or resume) one model; returns its bundle entry (rank 0) or None (other ranks).
     launch: Trainer arguments that replace the run's own (strategy, plugins, devices: train.ray_fit)."""
     import lightning as L
-    from lightning.pytorch.callbacks import ModelCheckpoint
+    import torch
+    from lightning.pytorch.callbacks import (
+        LearningRateMonitor,
+        ModelCheckpoint,
+        ThroughputMonitor,
+    )
     from lightning.pytorch.loggers import CSVLogger, TensorBoardLogger
 
     from datagen.dataset.stream import Augment
@@ -185,42 +277,46 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     from train.data import ShardDataModule
     from train.plots import plot_losses
 
+    FinalValidation, LastCheckpoint = lightning_callbacks()
     cfg, spec, run_dir, steps = run["cfg"], run["spec"], run["run_dir"], run["steps"]
+    torch.manual_seed(init_seed(cfg.seed, spec.name))  # the same initial weights on every rank and every run
     data = ShardDataModule(run["ds"].root, spec.name, cfg.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
                            cfg.errors, cfg.seed, Augment(cfg.snr_db, cfg.spectrum), cfg.val_batch_size)
     module = Classifier(spec.to_dict(), cfg.architecture(), cfg.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
                         cfg.min_lr_fraction)
     best = ModelCheckpoint(dirpath=run_dir, filename="best", monitor="val_loss", mode="min", save_top_k=1,
                            auto_insert_metric_name=False, enable_version_counter=False)
-    last = ModelCheckpoint(dirpath=run_dir, filename="last", every_n_train_steps=cfg.ckpt_every_n_steps,
-                           save_top_k=1, enable_version_counter=False)
-    callbacks = [best, last]
+    last = LastCheckpoint(run_dir / "last.ckpt", cfg.ckpt_every_n_steps, cfg.val_every_n_steps, steps)
+    callbacks = [best, last, FinalValidation(steps), LearningRateMonitor(logging_interval="step"),
+                 ThroughputMonitor(batch_size_fn=lambda batch: batch[0].size(0))]
     add_progress(callbacks, spec.name, steps, cfg.batch_size)
     if audit:
         add_audit(callbacks, audit)
     t = run["trainer"]
     where = {"accelerator": t["accelerator"], "devices": t["devices"], "num_nodes": t["num_nodes"],
              "strategy": t["strategy"], **(launch or {})}
+    lightning_flags = {k: v for k, v in t.items() if k not in TRAINER_KEYS}  # sync_batchnorm and the like
     trainer = L.Trainer(
-        **where, precision=t["precision"], max_steps=steps, max_epochs=-1, val_check_interval=min(cfg.val_every_n_steps, steps),
+        **where, **lightning_flags, precision=t["precision"], max_steps=steps, max_epochs=-1, val_check_interval=min(cfg.val_every_n_steps, steps),
         check_val_every_n_epoch=None, reload_dataloaders_every_n_epochs=1, num_sanity_val_steps=0,
         callbacks=callbacks, enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
-        logger=[CSVLogger(run_dir, name="", version="logs"), TensorBoardLogger(run_dir, name="", version="tb")],
+        logger=[CSVLogger(run_dir, name="", version=LOGS), TensorBoardLogger(run_dir, name="", version="tb")],
         default_root_dir=run_dir)
     if launch and "plugins" in launch:
         from ray.train.lightning import prepare_trainer
         trainer = prepare_trainer(trainer)
     if trainer.global_rank == 0:
-        print(f"fit {spec.name}: {steps} steps on {t['accelerator']} x {trainer.world_size}, precision {t['precision']}",
-              file=sys.stderr, flush=True)
+        sync = ", synchronized BatchNorm" if t.get("sync_batchnorm") else ""
+        print(f"fit {spec.name}: {steps} steps on {t['accelerator']} x {trainer.world_size}, precision {t['precision']}"
+              f"{sync}", file=sys.stderr, flush=True)
         run_dir.mkdir(parents=True, exist_ok=True)
         write_json(run_dir / "run.json", run["identity"])
+        keep_attempt_log(run_dir)
     resume = run_dir / "last.ckpt"
     trainer.fit(module, datamodule=data, ckpt_path=str(resume) if resume.is_file() else None)
-    trainer.save_checkpoint(resume)  # the final state, whatever the checkpoint interval
     if trainer.global_rank != 0:
         return None
-    entry = bundle_entry(run, best, trainer.global_step)
+    entry = bundle_entry(run, Path(best.best_model_path), trainer.global_step)
     write_entry(run_dir.parent, entry)
     plot_losses(run_dir, spec.name, run["samples"] / cfg.batch_size)
     print(f"fit {spec.name}: done, {trainer.global_step} steps, best val_loss {entry['best']['val_loss']:.4f} "
@@ -228,18 +324,23 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     return entry
 
 
-def bundle_entry(run: dict, best, step: int) -> dict:
+def bundle_entry(run: dict, best: Path, step: int) -> dict:
+    """The bundle entry of a finished run; its best step and val_loss are read from the best checkpoint
+    itself (the score its ModelCheckpoint held when it wrote the file), so weights, step and loss are
+    one checkpoint's whatever attempts the run took."""
     import torch
     cfg, spec, ds = run["cfg"], run["spec"], run["ds"]
-    ckpt = torch.load(best.best_model_path, map_location="cpu", weights_only=False)
+    ckpt = torch.load(best, map_location="cpu", weights_only=False)
     best_step = ckpt["global_step"]
+    (score,) = [s["best_model_score"] for k, s in ckpt["callbacks"].items()
+                if k.startswith("ModelCheckpoint") and "'monitor': 'val_loss'" in k]
     from datagen.problem.features import N_F
     from train.resnet1d import resnet1d
     return {
         **spec.to_dict(), "features": {"n_f": N_F, "freqs_hz": ds.freqs_hz.tolist()},
         "architecture": cfg.architecture(),
         "parameters": sum(p.numel() for p in resnet1d(spec.n_classes, **cfg.architecture()).parameters()),
-        "checkpoint": f"{spec.name}/best.ckpt", "best": {"val_loss": float(best.best_model_score), "step": best_step},
+        "checkpoint": f"{spec.name}/best.ckpt", "best": {"val_loss": float(score), "step": best_step},
         "steps": step, "samples_per_epoch": run["samples"], "dataset_id": run["identity"]["dataset_id"],
         "engine": ds.info["engine"]["id"], "config_hash": cfg.hash, "config": str(cfg.path),
         "precision": run["trainer"]["precision"],

@@ -1,20 +1,37 @@
-"""Fig. 6: training and validation loss (Eq. 12) against epochs, from a run's CSV log."""
+"""Fig. 6: training and validation loss (Eq. 12) against epochs, from a run's CSV logs (every attempt of it)."""
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
 import numpy as np
 
+ATTEMPT = re.compile(r"^metrics-attempt(\d+)-to(\d+)\.csv$")
+
+
+def attempt_logs(run_dir) -> list[tuple[Path, float]]:
+    """The CSV logs of every attempt of a run, oldest first, each with the step its rows are valid
+    below: metrics-attempt<N>-to<STEP>.csv (a later attempt resumed at STEP and trained again from
+    there), then this attempt's metrics.csv."""
+    logs = Path(run_dir) / "logs"
+    earlier = sorted((int(m[1]), p, float(m[2])) for p in logs.glob("metrics-attempt*.csv")
+                     if (m := ATTEMPT.match(p.name)))
+    current = [(logs / "metrics.csv", float("inf"))] * (logs / "metrics.csv").is_file()
+    return [(p, upto) for _, p, upto in earlier] + current
+
 
 def read_metrics(run_dir) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """metric -> (steps, values) from OUT/<model>/logs/metrics.csv (rows of a resumed run included)."""
+    """metric -> (steps, values) over every attempt of the run: each attempt's rows below the step the
+    next one resumed from (what a killed attempt logged past its last checkpoint was trained again)."""
     out: dict[str, list] = {}
-    with open(Path(run_dir) / "logs" / "metrics.csv") as f:
-        for row in csv.DictReader(f):
-            for key, v in row.items():
-                if key != "step" and v not in ("", None):
-                    out.setdefault(key, []).append((int(row["step"]), float(v)))
+    for log, upto in attempt_logs(run_dir):
+        with open(log) as f:
+            for row in csv.DictReader(f):
+                step = int(row["step"])
+                for key, v in row.items():
+                    if key != "step" and v not in ("", None) and step < upto:
+                        out.setdefault(key, []).append((step, float(v)))
     return {k: tuple(np.array(c) for c in zip(*sorted(dict(v).items()))) for k, v in out.items()}
 
 

@@ -154,9 +154,11 @@ class EpochPlan:
     def slot(self, rank: int, worker: int = 0) -> int:
         return rank * max(1, self.workers) + worker
 
-    def done_per_worker(self, rank: int, batches: int) -> list[int]:
-        """Batches each worker of `rank` has yielded after the rank's first `batches` batches: the
-        DataLoader takes them round-robin over the workers still running."""
+    def done_per_worker(self, rank: int, batches: int) -> tuple[list[int], int]:
+        """After the rank's first `batches` batches: how many each of its workers has yielded, and
+        the worker whose batch comes next. The DataLoader takes batches round-robin over the workers
+        still running, so a resumed loader whose worker j reads worker (next + j) mod W's slot
+        continues the epoch in its original order."""
         w = max(1, self.workers)
         quota = list(self.quota[rank * w:(rank + 1) * w])
         done = [0] * w
@@ -166,7 +168,7 @@ class EpochPlan:
                 k = (k + 1) % w
             done[k] += 1
             k = (k + 1) % w
-        return done
+        return done, k
 
 
 def _stratify(units: list[Unit], rng) -> list[Unit]:
@@ -308,12 +310,13 @@ class Stream:
         rng = np.random.default_rng([self.plan.seed, self.plan.epoch, self.slot])
         records = self._records(ds, spec, rng)
         buf = ShuffleBuffer(self.buffer, len(ds.freqs_hz), rng)
-        aug_rng = np.random.default_rng([self.plan.seed, self.plan.epoch, self.slot, 1])
         for i in range(self.plan.quota[self.slot]):
             buf.fill(records)
             mag, meta = buf.take(self.plan.batch_size, records)
             if i < self.skip:
                 continue
+            # each batch's own generator: a resumed slot draws the noise an uninterrupted one drew
+            aug_rng = np.random.default_rng([self.plan.seed, self.plan.epoch, self.slot, 1, i])
             q = self.augment(mag, ds.freqs_hz, aug_rng) if (self.augment.snr_db or self.augment.spectrum) else mag
             r, z, env = meta[:, 0].astype(np.float64), meta[:, 1].astype(np.float64), meta[:, 2].astype(np.int64)
             yield Batch(features(q, self.n_f), r, z, env, label(spec, r, z))
@@ -321,14 +324,14 @@ class Stream:
     def _records(self, ds, spec, rng):
         """The slot's samples, record by record. Under errors="skip" a skipped shard leaves the slot
         short of its quota: it then reads its units once more, so every rank still yields the same
-        number of batches (DDP stays in step)."""
+        number of batches (DDP stays in step). Where no shard was skipped, nothing is read twice."""
         units = self.plan.assignment[self.slot]
         while True:
-            n = 0
+            n, skipped = 0, len(ds.skipped)
             for rec in interleave(ds, units, self.open_shards, rng):
                 n += 1
                 yield record_samples(rec, spec)
-            if self.errors != "skip" or n == 0:
+            if self.errors != "skip" or n == 0 or len(ds.skipped) == skipped:
                 return
 
 
