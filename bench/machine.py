@@ -15,7 +15,11 @@ def cpu_model() -> str:
 
 
 def git(*args) -> str | None:
-    r = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True)
+    """git's answer in the checkout, None where there is no git or no checkout (a GPU image, a copy)."""
+    try:
+        r = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return None
     return r.stdout.strip() if r.returncode == 0 else None
 
 

@@ -141,8 +141,8 @@ def main(argv=None) -> int:
 
     device = torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
-        print("bench/train_gpu.py: no CUDA device here; nothing measured")
-        return 0
+        print("bench/train_gpu.py: no CUDA device here; nothing measured", file=sys.stderr)
+        return 1  # a GPU benchmark that measured nothing has not passed
     torch.backends.cudnn.benchmark = True  # fixed shapes: let cuDNN pick its fastest kernels
 
     modes = [m for m, off in ((False, args.no_eager), (True, args.no_compile)) if not off]
@@ -195,7 +195,7 @@ def main(argv=None) -> int:
     best = max((c["samples_per_s"] for c in result["configs"] if "samples_per_s" in c), default=None)
     print(f"best {best:,} samples/s (goal {GOAL:,}); {result.get('gpu', device)}; wrote {args.out}"
           if best else f"nothing measured; wrote {args.out}")
-    return 0
+    return 0 if best else 1
 
 
 if __name__ == "__main__":

@@ -86,7 +86,13 @@ def test_slurm_script_runs_the_train_commands_with_their_own_arguments():
     from train.cli import COMMANDS as TRAIN
     text = (CLUSTER / "train.slurm").read_text()
     assert "#SBATCH --ntasks-per-node=8" in text and "#SBATCH --gpus-per-node=8" in text
-    lines = [line.strip() for line in text.splitlines() if line.strip().startswith("srun ")]
+    # requeue before the time limit (Lightning's SLURM plugin acts on SIGUSR1), CPUs for the loader
+    # workers on the step itself, and one failed rank ends the step
+    assert "#SBATCH --signal=SIGUSR1@90" in text and "#SBATCH --requeue" in text
+    (srun,) = [line for line in text.splitlines() if line.startswith("SRUN=(")]
+    assert shlex.split(srun[len("SRUN=("):-1]) == ["srun", '--cpus-per-task=${SLURM_CPUS_PER_TASK:-8}',
+                                                  "--kill-on-bad-exit=1"]
+    lines = [line.strip() for line in text.splitlines() if line.strip().startswith('"${SRUN[@]}" ')]
     assert len(lines) == 2
     for line in lines:
         words = shlex.split(line.replace('"$MODEL"', "ResNet50-2-2-R").replace('"$DATA"', "/d")

@@ -253,10 +253,52 @@ def test_ray_train_fits_on_two_workers_of_a_local_ray(tiny_dataset, tmp_path):
     (tmp_path / "home").mkdir()
     out, audit = tmp_path / "runs", tmp_path / "audit"
     r = train("ray-fit", "--config", "tiny", "--model", "ResNet50-2-1-R", "--data", data, "--out", out,
-              "--workers", 2, "--max-steps", 6, "--audit", audit, env=ray_env(tmp_path / "home"))
+              "--workers", 2, "--cpus-per-worker", 1, "--max-steps", 6, "--audit", audit, env=ray_env(tmp_path / "home"))
     assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
     a, b = (np.load(audit / f"rank{k}-from0.npz") for k in (0, 1))
     assert a["step"].tolist() == b["step"].tolist() == list(range(1, 7)) and a["ids"].shape == (6, 192)
     assert not set(a["ids"].ravel()) & set(b["ids"].ravel())
     assert json.loads((out / "models.json").read_text())["models"]["ResNet50-2-1-R"]["steps"] == 6
     assert (tmp_path / "home" / ".ray" / "auth_token").is_file()
+
+
+def test_resume_takes_the_newest_checkpoint(tmp_path):
+    """A SLURM requeue's checkpoint (hpc_ckpt_N.ckpt, written on SIGUSR1) wins over an older last.ckpt."""
+    import os
+
+    from train.fit import resume_checkpoint
+    assert resume_checkpoint(tmp_path) is None
+    (tmp_path / "last.ckpt").write_bytes(b"x")
+    assert resume_checkpoint(tmp_path) == tmp_path / "last.ckpt"
+    (tmp_path / "hpc_ckpt_1.ckpt").write_bytes(b"y")
+    os.utime(tmp_path / "last.ckpt", ns=(1, 1))
+    assert resume_checkpoint(tmp_path) == tmp_path / "hpc_ckpt_1.ckpt"
+
+
+def test_ray_train_restarts_a_killed_worker_from_its_checkpoint(tiny_dataset, tmp_path):
+    """`train ray-fit` on a local Ray: one Ray Train worker killed mid-run; Ray Train restarts the group
+    and the fit resumes from the run's checkpoint, finishing the schedule."""
+    data = tiny_dataset[0]
+    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
+    (tmp_path / "home").mkdir()
+    cfg = config(tmp_path, checkpoint={"every_n_steps": 8}, validation={"every_n_steps": 40})
+    out, audit, model, steps = tmp_path / "runs", tmp_path / "audit", "ResNet50-2-1-R", 40
+    log = open(tmp_path / "ray-fit.log", "w")
+    job = subprocess.Popen([sys.executable, "-m", "train", "ray-fit", "--config", str(cfg), "--model", model, "--data",
+                            str(data), "--out", str(out), "--workers", "2", "--cpus-per-worker", "1", "--max-steps",
+                            str(steps), "--audit", str(audit)], cwd=ROOT, env=ray_env(tmp_path / "home"), stdout=log,
+                           stderr=log)
+    deadline = time.monotonic() + 240
+    while not (out / model / "last.ckpt").exists():
+        assert job.poll() is None and time.monotonic() < deadline, (tmp_path / "ray-fit.log").read_text()[-3000:]
+        time.sleep(0.1)
+    workers = [int(p.parent.name) for p in Path("/proc").glob("[0-9]*/cmdline")
+               if b"RayTrainWorker" in p.read_bytes()]  # Ray titles its actor processes ray::<class>.<method>
+    assert workers, "no Ray Train worker process found"
+    os.kill(workers[0], signal.SIGKILL)
+    assert job.wait(timeout=600) == 0, (tmp_path / "ray-fit.log").read_text()[-4000:]
+    entry = json.loads((out / "models.json").read_text())["models"][model]
+    assert entry["steps"] == steps
+    (resumed,) = audit.glob("rank0-from*.npz")  # the killed attempt never finished: only the resumed one wrote
+    start = int(resumed.stem.split("from")[1])
+    assert 0 < start < steps and np.load(resumed)["step"].tolist() == list(range(start + 1, steps + 1))

@@ -28,7 +28,7 @@ def warmup_cosine(step: int, total: int, warmup: int, floor: float) -> float:
 
 class Classifier(L.LightningModule):
     def __init__(self, spec: dict, architecture: dict, lr: float, weight_decay: float, total_steps: int,
-                 warmup_fraction: float, min_lr_fraction: float):
+                 warmup_fraction: float, min_lr_fraction: float, fused: bool = False):
         super().__init__()
         self.save_hyperparameters()  # a checkpoint alone rebuilds the model
         self.spec = ModelSpec.from_dict(spec)
@@ -69,7 +69,7 @@ class Classifier(L.LightningModule):
         decay = [p for p in self.parameters() if p.ndim > 1]
         flat = [p for p in self.parameters() if p.ndim <= 1]
         opt = torch.optim.AdamW([{"params": decay, "weight_decay": h.weight_decay},
-                                 {"params": flat, "weight_decay": 0.0}], lr=h.lr)
+                                 {"params": flat, "weight_decay": 0.0}], lr=h.lr, fused=h.get("fused", False))
         warmup = max(1, round(h.warmup_fraction * h.total_steps))
         sched = torch.optim.lr_scheduler.LambdaLR(
             opt, lambda s: warmup_cosine(s, h.total_steps, warmup, h.min_lr_fraction))

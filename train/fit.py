@@ -14,8 +14,10 @@ override the config's `trainer:` section (precision `auto`: train.precision.defa
 Under SLURM (`srun`) or torchrun, Lightning takes ranks and addresses from their environment.
 
 Resume: rerunning the same command after the run was killed (at any moment: checkpoints are
-written atomically) continues from OUT/<model>/last.ckpt: the same global step, optimizer and
-schedule, and the rest of that epoch (train.data). A finished model writes its bundle entry
+written atomically) continues from OUT/<model>/last.ckpt (or from the newer checkpoint Lightning's
+SLURM plugin writes before a requeue): the same global step, optimizer and schedule, and the rest of
+that epoch, batch for batch (train.data). The run's identity (run.json) pins the world size and the
+loader workers, which decide each epoch's plan: a resume on another is refused. A finished model writes its bundle entry
 (train.bundle) and the loss curve OUT/<model>/loss.png (Fig. 6). best.ckpt is the checkpoint of
 minimum val_loss among the validations, every validation.every_n_steps steps.
 """
@@ -159,14 +161,21 @@ def init_seed(seed: int, model: str) -> int:
     return zlib.crc32(f"{seed}:{model}".encode())
 
 
+def resume_checkpoint(run_dir: Path) -> Path | None:
+    """The newest state of an interrupted run: last.ckpt, or the checkpoint Lightning's SLURM plugin
+    wrote on SIGUSR1 before a requeue (hpc_ckpt_<N>.ckpt in the run directory), whichever is newer."""
+    found = [p for p in (run_dir / "last.ckpt", *run_dir.glob("hpc_ckpt_*.ckpt")) if p.is_file()]
+    return max(found, key=lambda p: p.stat().st_mtime_ns) if found else None
+
+
 def keep_attempt_log(run_dir: Path):
     """Before a resumed attempt logs (Lightning's CSV logger would start metrics.csv afresh), keep the
     earlier attempt's log as metrics-attempt<N>-to<STEP>.csv, STEP the checkpoint this attempt resumes
     from; train.plots merges them into one history."""
-    log, last = run_dir / LOGS / "metrics.csv", run_dir / "last.ckpt"
+    log, last = run_dir / LOGS / "metrics.csv", resume_checkpoint(run_dir)
     if log.is_file():
         import torch
-        step = torch.load(last, map_location="cpu", weights_only=False, mmap=True)["global_step"] if last.is_file() else 0
+        step = torch.load(last, map_location="cpu", weights_only=False, mmap=True)["global_step"] if last else 0
         n = len(list(log.parent.glob("metrics-attempt*.csv"))) + 1
         log.rename(log.parent / f"metrics-attempt{n}-to{step}.csv")
 
@@ -278,12 +287,18 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     from train.plots import plot_losses
 
     FinalValidation, LastCheckpoint = lightning_callbacks()
+    on_gpu = run["trainer"]["accelerator"] == "gpu"
+    if on_gpu:
+        torch.backends.cudnn.benchmark = True  # fixed shapes (batch, 101): cuDNN's fastest kernels, picked once
     cfg, spec, run_dir, steps = run["cfg"], run["spec"], run["run_dir"], run["steps"]
     torch.manual_seed(init_seed(cfg.seed, spec.name))  # the same initial weights on every rank and every run
     data = ShardDataModule(run["ds"].root, spec.name, cfg.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
                            cfg.errors, cfg.seed, Augment(cfg.snr_db, cfg.spectrum), cfg.val_batch_size)
     module = Classifier(spec.to_dict(), cfg.architecture(), cfg.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
-                        cfg.min_lr_fraction)
+                        cfg.min_lr_fraction, fused=on_gpu)
+    if on_gpu:
+        # compiles forward in place: the parameters and the checkpoint's keys stay the network's own
+        module.net.compile()
     best = ModelCheckpoint(dirpath=run_dir, filename="best", monitor="val_loss", mode="min", save_top_k=1,
                            auto_insert_metric_name=False, enable_version_counter=False)
     last = LastCheckpoint(run_dir / "last.ckpt", cfg.ckpt_every_n_steps, cfg.val_every_n_steps, steps)
@@ -312,8 +327,8 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
         run_dir.mkdir(parents=True, exist_ok=True)
         write_json(run_dir / "run.json", run["identity"])
         keep_attempt_log(run_dir)
-    resume = run_dir / "last.ckpt"
-    trainer.fit(module, datamodule=data, ckpt_path=str(resume) if resume.is_file() else None)
+    resume = resume_checkpoint(run_dir)
+    trainer.fit(module, datamodule=data, ckpt_path=str(resume) if resume else None)
     if trainer.global_rank != 0:
         return None
     entry = bundle_entry(run, Path(best.best_model_path), trainer.global_step)

@@ -8,7 +8,11 @@ Submitted as a Ray Job like generation:
         python -m train ray-fit --config configs/train/paper.yaml --model ResNet50-2-2-R \\
         --data /mnt/oceanloc/paper --out /mnt/oceanloc/runs --workers 8 --gpus-per-worker 1
 
-Every input is checked on the driver before Ray starts anything, as by `fit`.
+Every input is checked on the driver before Ray starts anything, as by `fit`. Each worker reserves
+one CPU for itself and one per DataLoader worker of the config (unless cpus_per_worker says
+otherwise) and whole GPUs only: two NCCL ranks never share a GPU. A worker that dies (a node lost, a
+process killed) makes Ray Train restart the group, up to MAX_FAILURES times, and every worker's fit
+resumes from the run's newest checkpoint (train.fit.resume_checkpoint).
 """
 from __future__ import annotations
 
@@ -16,6 +20,8 @@ from pathlib import Path
 
 from datagen.common.errors import ConfigError
 from train.config import TrainConfig
+
+MAX_FAILURES = 3  # restarts of the worker group before the job fails
 
 
 def worker(job: dict):
@@ -30,21 +36,26 @@ def worker(job: dict):
                                    "devices": "auto", "num_nodes": 1})
 
 
-def ray_fit(cfg: TrainConfig, model: str, data, out, workers: int, gpus_per_worker: float = 0.0,
-            cpus_per_worker: float = 1.0, address: str | None = None, max_steps: int | None = None,
+def ray_fit(cfg: TrainConfig, model: str, data, out, workers: int, gpus_per_worker: int = 0,
+            cpus_per_worker: float | None = None, address: str | None = None, max_steps: int | None = None,
             audit: str | None = None) -> None:
     """Fit one model on `workers` Ray Train workers of the cluster at address (else RAY_ADDRESS, else a
-    local Ray)."""
+    local Ray). cpus_per_worker: default 1 + the config's loader workers."""
     from train.fit import RayWorkers, prepare
-    if workers < 1 or gpus_per_worker < 0 or cpus_per_worker <= 0:
-        raise ConfigError("--workers, --gpus-per-worker, --cpus-per-worker", (workers, gpus_per_worker, cpus_per_worker),
-                          ">= 1, >= 0, > 0")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError("--workers", workers, "an integer >= 1")
+    if float(gpus_per_worker) != int(gpus_per_worker) or gpus_per_worker < 0:
+        raise ConfigError("--gpus-per-worker", gpus_per_worker, "a whole number of GPUs >= 0 (NCCL ranks do not share one)")
+    gpus_per_worker = int(gpus_per_worker)
+    cpus_per_worker = 1.0 + cfg.workers if cpus_per_worker is None else cpus_per_worker
+    if not cpus_per_worker > 0:
+        raise ConfigError("--cpus-per-worker", cpus_per_worker, "a number > 0")
     job = {"config": str(cfg.path), "model": model, "data": str(Path(data).resolve()), "out": str(Path(out).resolve()),
            "max_steps": max_steps, "audit": str(Path(audit).resolve()) if audit else None, "workers": workers,
            "gpus_per_worker": gpus_per_worker}
     prepare(cfg, model, job["data"], job["out"], None, max_steps, RayWorkers(workers, gpus_per_worker))  # every refusal on the driver
     import ray
-    from ray.train import RunConfig, ScalingConfig
+    from ray.train import FailureConfig, RunConfig, ScalingConfig
     from ray.train.torch import TorchTrainer
 
     from datagen.common.ray_session import connect
@@ -55,7 +66,8 @@ def ray_fit(cfg: TrainConfig, model: str, data, out, workers: int, gpus_per_work
             worker, train_loop_config=job,
             scaling_config=ScalingConfig(num_workers=workers, use_gpu=gpus_per_worker > 0,
                                          resources_per_worker=resources),
-            run_config=RunConfig(name=model, storage_path=str(Path(job["out"]) / "ray")))
+            run_config=RunConfig(name=model, storage_path=str(Path(job["out"]) / "ray"),
+                                 failure_config=FailureConfig(max_failures=MAX_FAILURES)))
         trainer.fit()
     finally:
         if started:

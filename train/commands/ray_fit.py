@@ -8,8 +8,9 @@ from train.commands.flags import add_run_flags, add_schedule_flags
 def add_arguments(p):
     add_run_flags(p)
     p.add_argument("--workers", type=int, required=True, help="Ray Train workers (processes)")
-    p.add_argument("--gpus-per-worker", type=float, default=0, help="GPUs per worker (default 0: CPU)")
-    p.add_argument("--cpus-per-worker", type=float, default=1, help="CPUs per worker (its DataLoader workers too)")
+    p.add_argument("--gpus-per-worker", type=float, default=0, help="whole GPUs per worker (default 0: CPU)")
+    p.add_argument("--cpus-per-worker", type=float, default=None,
+                   help="CPUs per worker (default: 1 + the config's loader workers)")
     p.add_argument("--address", default=None, help="Ray cluster to join (default: RAY_ADDRESS, else a local Ray)")
     add_schedule_flags(p)
 
