@@ -1,6 +1,17 @@
-"""Training step of the full ResNet50-1D on one GPU: bf16 autocast, eager against torch.compile.
+"""Training on GPUs: the real `train fit` path end to end, then the training step alone.
 
-Prepared for a CUDA machine (without CUDA it says so and exits 0). The step: forward +
+Prepared for a CUDA machine: without CUDA it says so and exits 1, and so does a run that measured
+nothing. Needs no git.
+
+**The fit path** (first, half the budget): the mini grid generated through a local Ray into a
+temporary dataset (or --data), verified, then `python -m train fit` of ResNet50-1 with the paper's
+network and batch (configs/train/paper.yaml: 6 loader workers a rank, precision auto) for
+--fit-steps steps, on one GPU and, where there are more, on all of them (DDP). Throughput is what
+training itself logs (Lightning's ThroughputMonitor in the run's CSV: samples and seconds), over the
+second half of the steps, so start-up, compile and the loader's warm-up are left out: samples/s per
+GPU and in all. This is the number that sizes the paper-scale schedule.
+
+**The step alone**: forward +
 cross-entropy + backward + fused AdamW step of resnet50_1d(K=71) under
 torch.autocast("cuda", dtype=torch.bfloat16), on one fixed synthetic batch of unit-norm
 101-frequency features already on the GPU (no loader in the way), at batch 384 (the paper's) and
@@ -16,6 +27,7 @@ samples/s.
 
     python bench/train_gpu.py                       # writes bench/results/train_gpu.json
     python bench/train_gpu.py --batches 4096 --no-eager --out /tmp/x.json
+    python bench/train_gpu.py --device cpu --tiny   # a smoke test of this script on a CPU
 """
 import argparse
 import datetime
@@ -105,6 +117,69 @@ def run_config(batch, compiled, args, device, deadline) -> dict:
     }
 
 
+def fit_config(path: Path, steps: int, tiny: bool) -> Path:
+    """A training config: the paper's (or, for a smoke test, the tiny one) capped at `steps`, validated
+    only at its last step and checkpointed only there."""
+    import yaml
+    base = ROOT / "configs" / "train" / ("tiny.yaml" if tiny else "paper.yaml")
+    path.write_text(yaml.safe_dump({"base": str(base), "schedule": {"max_steps": steps},
+                                    "validation": {"every_n_steps": steps}, "checkpoint": {"every_n_steps": steps}}))
+    return path
+
+
+def throughput(run_dir: Path) -> dict:
+    """Samples/s of one device over the second half of a run, from its CSV log (ThroughputMonitor's
+    cumulative train/samples and train/time of rank 0)."""
+    import csv
+    rows = [(int(r["step"]), float(r["train/samples"]), float(r["train/time"]))
+            for r in csv.DictReader(open(run_dir / "logs" / "metrics.csv")) if r.get("train/samples")]
+    if len(rows) < 2:
+        raise RuntimeError(f"{run_dir}: fewer than two throughput rows logged")
+    half = rows[len(rows) // 2] if len(rows) > 2 else rows[0]
+    last = rows[-1]
+    return {"per_device_samples_per_s": round((last[1] - half[1]) / (last[2] - half[2])),
+            "measured_steps": [half[0], last[0]]}
+
+
+def fit_path(args, device, devices: list[int], deadline: float, tmp: Path) -> list[dict]:
+    """The `train fit` path on each device count in `devices`, within `deadline` (perf_counter s)."""
+    import subprocess
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    data = args.data
+    if data is None:
+        data = tmp / "data"
+        grid = "tiny" if args.tiny else "mini"
+        t0 = time.perf_counter()
+        for cmd in (["generate", "--config", grid, "--out", str(data)], ["verify", str(data)]):
+            subprocess.run([sys.executable, "-m", "datagen", *cmd], cwd=ROOT, env=env, check=True,
+                           timeout=max(10, deadline - time.perf_counter()))
+        print(f"fit path: {grid} dataset generated and verified in {time.perf_counter() - t0:.0f} s", flush=True)
+    cfg = fit_config(tmp / "fit.yaml", args.fit_steps, args.tiny)
+    out = []
+    for i, n in enumerate(devices):
+        share = (deadline - time.perf_counter()) / (len(devices) - i)
+        run = tmp / f"runs-{n}"
+        cmd = [sys.executable, "-m", "train", "fit", "--config", str(cfg), "--model", "ResNet50-1", "--data", str(data),
+               "--out", str(run), "--trainer.accelerator", "gpu" if device.type == "cuda" else "cpu",
+               "--trainer.devices", str(n)]
+        entry = {"devices": n, "steps": args.fit_steps}
+        t0 = time.perf_counter()
+        try:
+            r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=max(10, share))
+            if r.returncode:
+                raise RuntimeError(f"train fit exit {r.returncode}: {r.stderr[-1500:]}")
+            entry.update(throughput(run / "ResNet50-1"))
+            entry["samples_per_s"] = entry["per_device_samples_per_s"] * n
+        except (RuntimeError, subprocess.TimeoutExpired) as e:
+            entry["error"] = f"{type(e).__name__}: {e}"[:2000]
+        entry["wall_s"] = round(time.perf_counter() - t0, 1)
+        print(f"fit path on {n} device(s): " + (f"{entry['samples_per_s']:,} samples/s "
+              f"({entry['per_device_samples_per_s']:,} per device)" if "samples_per_s" in entry else entry["error"][:300]),
+              flush=True)
+        out.append(entry)
+    return out
+
+
 def machine(device: torch.device) -> dict:
     info = {"torch": torch.__version__, "python": platform.python_version(), "device": str(device)}
     if device.type == "cuda":
@@ -132,12 +207,15 @@ def main(argv=None) -> int:
     ap.add_argument("--no-compile", action="store_true", help="eager configurations only")
     ap.add_argument("--device", default="cuda",
                     help="'cpu' runs the same loop as a smoke test of this script (with --tiny)")
-    ap.add_argument("--tiny", action="store_true", help="a tiny model instead (smoke test only)")
+    ap.add_argument("--tiny", action="store_true", help="a tiny model and grid instead (smoke test only)")
+    ap.add_argument("--fit-steps", type=int, default=600, help="steps of the fit path per device count (default 600)")
+    ap.add_argument("--data", type=Path, default=None, help="fit path: a verified dataset (default: generate the mini grid)")
+    ap.add_argument("--no-fit", action="store_true", help="skip the fit path")
     args = ap.parse_args(argv)
     batches = [int(b) for b in args.batches.split(",")]
     args.strides = tuple(int(s) for s in args.strides.split(","))
-    if min(batches) < 1 or args.warmup < 1 or args.window < 1 or args.max_windows < 1:
-        ap.error("--batches, --warmup, --window, --max-windows: allowed: >= 1")
+    if min(batches) < 1 or args.warmup < 1 or args.window < 1 or args.max_windows < 1 or args.fit_steps < 2:
+        ap.error("--batches, --warmup, --window, --max-windows: allowed: >= 1; --fit-steps >= 2")
 
     device = torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
@@ -148,7 +226,7 @@ def main(argv=None) -> int:
     modes = [m for m, off in ((False, args.no_eager), (True, args.no_compile)) if not off]
     configs = [(b, c) for c in modes for b in batches]  # eager first: cheap, and kept if compile fails
     t_start = time.perf_counter()
-    end = t_start + args.budget_s
+    end = t_start + args.budget_s  # the fit path takes the first half, the step benchmark what is left
 
     result = {
         "benchmark": "ResNet50-1D training step (forward + backward + fused AdamW), bf16 autocast, one GPU",
@@ -158,6 +236,11 @@ def main(argv=None) -> int:
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "commit": git("rev-parse", "HEAD"), "uncommitted_changes": bool(git("status", "--porcelain")),
     }
+    if not args.no_fit:
+        import tempfile
+        gpus = torch.cuda.device_count() if device.type == "cuda" else 1
+        with tempfile.TemporaryDirectory(prefix="train-gpu-") as tmp:
+            result["fit_path"] = fit_path(args, device, sorted({1, gpus}), t_start + args.budget_s / 2, Path(tmp))
     lock = threading.Lock()
     running = {}
 
@@ -171,9 +254,9 @@ def main(argv=None) -> int:
     def cut_off():
         write({**running, "error": f"cut off: the run's budget of {args.budget_s:.0f} s ran out"})
         print(f"budget of {args.budget_s:.0f} s ran out during {running}; wrote {args.out}", flush=True)
-        os._exit(0)
+        os._exit(0 if any("samples_per_s" in c for c in result["configs"] + result.get("fit_path", [])) else 1)
 
-    watchdog = threading.Timer(args.budget_s, cut_off)
+    watchdog = threading.Timer(max(1.0, end - time.perf_counter()), cut_off)
     watchdog.daemon = True
     watchdog.start()
     print(f"{'batch':>6} {'compiled':>8} {'samples/s':>11} {'ms/step':>9} {'warm-up s':>9}")
@@ -192,10 +275,14 @@ def main(argv=None) -> int:
         if device.type == "cuda":
             torch.cuda.empty_cache()
     watchdog.cancel()
+    result["wall_s"] = round(time.perf_counter() - t_start, 1)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=1) + "\n")
+    measured = [c["samples_per_s"] for c in result["configs"] + result.get("fit_path", []) if "samples_per_s" in c]
     best = max((c["samples_per_s"] for c in result["configs"] if "samples_per_s" in c), default=None)
     print(f"best {best:,} samples/s (goal {GOAL:,}); {result.get('gpu', device)}; wrote {args.out}"
           if best else f"nothing measured; wrote {args.out}")
-    return 0 if best else 1
+    return 0 if measured else 1
 
 
 if __name__ == "__main__":
