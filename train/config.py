@@ -86,7 +86,7 @@ def load_train_config(path) -> TrainConfig:
     check_keys("checkpoint", sec["checkpoint"], ("every_n_steps",))
     check_keys("loader", sec["loader"], ("workers", "buffer", "open_shards", "errors", "seed"))
     check_keys("augment", sec["augment"], ("snr_db", "spectrum"))
-    check_keys("trainer", sec["trainer"], TRAINER_KEYS, tuple(sec["trainer"]))  # more: Lightning flags (train.fit)
+    check_keys("trainer", sec["trainer"], TRAINER_KEYS, others=True)  # more: Lightning flags, checked by train.fit
 
     m, s, o, v, ld, a = (sec[k] for k in ("model", "schedule", "optimizer", "validation", "loader", "augment"))
     layers = _ints("model.layers", m["layers"], 1)

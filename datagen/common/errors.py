@@ -22,13 +22,14 @@ class ShardError(ValueError):
         super().__init__(f"{shard}: {self.detail}")
 
 
-def check_keys(where: str, d, required, optional=()):
-    """d is a mapping with every required key and nothing unknown; where '' is the top level."""
+def check_keys(where: str, d, required, optional=(), others: bool = False):
+    """d is a mapping with every required key and nothing unknown (with `others`, keys beyond these
+    are allowed here and checked by the caller); where '' is the top level."""
     allowed = [*required, *optional]
     if not isinstance(d, Mapping):
         raise ConfigError(where, d, f"a mapping with keys {allowed}")
     for k in d:
-        if k not in allowed:
+        if k not in allowed and not others:
             raise ConfigError(f"{where}.{k}".lstrip("."), "unknown key", f"one of {allowed}")
     for k in required:
         if k not in d:

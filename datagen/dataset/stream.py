@@ -315,9 +315,10 @@ class Stream:
             mag, meta = buf.take(self.plan.batch_size, records)
             if i < self.skip:
                 continue
-            # each batch's own generator: a resumed slot draws the noise an uninterrupted one drew
-            aug_rng = np.random.default_rng([self.plan.seed, self.plan.epoch, self.slot, 1, i])
-            q = self.augment(mag, ds.freqs_hz, aug_rng) if (self.augment.snr_db or self.augment.spectrum) else mag
+            q = mag
+            if self.augment.snr_db or self.augment.spectrum:
+                # each batch's own generator: a resumed slot draws the noise an uninterrupted one drew
+                q = self.augment(mag, ds.freqs_hz, np.random.default_rng([self.plan.seed, self.plan.epoch, self.slot, 1, i]))
             r, z, env = meta[:, 0].astype(np.float64), meta[:, 1].astype(np.float64), meta[:, 2].astype(np.int64)
             yield Batch(features(q, self.n_f), r, z, env, label(spec, r, z))
 
