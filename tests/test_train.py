@@ -291,15 +291,23 @@ def test_ray_train_restarts_a_killed_worker_from_its_checkpoint(tiny_dataset, tm
                             str(data), "--out", str(out), "--workers", "2", "--cpus-per-worker", "1", "--max-steps",
                             str(steps), "--audit", str(audit)], cwd=ROOT, env=ray_env(tmp_path / "home"), stdout=log,
                            stderr=log)
-    deadline = time.monotonic() + 240
-    while not (out / model / "last.ckpt").exists():
-        assert job.poll() is None and time.monotonic() < deadline, (tmp_path / "ray-fit.log").read_text()[-3000:]
-        time.sleep(0.1)
-    workers = [int(p.parent.name) for p in Path("/proc").glob("[0-9]*/cmdline")
-               if b"RayTrainWorker" in p.read_bytes()]  # Ray titles its actor processes ray::<class>.<method>
-    assert workers, "no Ray Train worker process found"
-    os.kill(workers[0], signal.SIGKILL)
-    assert job.wait(timeout=600) == 0, (tmp_path / "ray-fit.log").read_text()[-4000:]
+    try:  # a failed wait must not leave the job and its Ray running past the test
+        deadline = time.monotonic() + 240
+        while not (out / model / "last.ckpt").exists():
+            assert job.poll() is None and time.monotonic() < deadline, (tmp_path / "ray-fit.log").read_text()[-3000:]
+            time.sleep(0.1)
+        workers = [int(p.parent.name) for p in Path("/proc").glob("[0-9]*/cmdline")
+                   if b"RayTrainWorker" in p.read_bytes()]  # Ray titles its actor processes ray::<class>.<method>
+        assert workers, "no Ray Train worker process found"
+        os.kill(workers[0], signal.SIGKILL)
+        assert job.wait(timeout=600) == 0, (tmp_path / "ray-fit.log").read_text()[-4000:]
+    finally:
+        if job.poll() is None:
+            job.send_signal(signal.SIGINT)  # the driver shuts its Ray down
+            try:
+                job.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                job.kill()
     entry = json.loads((out / "models.json").read_text())["models"][model]
     assert entry["steps"] == steps
     (resumed,) = audit.glob("rank0-from*.npz")  # the killed attempt never finished: only the resumed one wrote
