@@ -147,3 +147,37 @@ def oracle_field(env, freqs_hz, source_depths_m, ranges_m,
     return np.stack([field_of(modes_of(penv, layers, f, points_per_wavelength), f, source_depths_m,
                               env.receiver_depth_m, ranges_m)
                      for f in np.atleast_1d(np.asarray(freqs_hz, float))])
+
+
+def coupled_field(envs, node_ranges_m, freq_hz: float, source_depth_m: float, receiver_depths_m, ranges_m,
+                  points_per_wavelength: float = CONVERGED_PPW) -> np.ndarray:
+    """pykrak's one-way coupled-mode field (coupled_modes.compute_arr_cm_pressure: stair-step segments
+    centred on the nodes, pressure and radial velocity matched at each step) of a source at
+    source_depth_m at node 0, at receivers (Z,) x ranges (R,) -> (Z, R), KRAKEN-normalized up to one
+    constant phase factor (compare magnitudes, or fit it). Node 0 is where the source is; by
+    reciprocity that is datagen.physics.track's receiver end.
+
+    pykrak 3.0.1's adiabatic module does not import (it names a package `pykark` and a missing
+    `pressure_calc`), so coupled modes are the oracle; in its grid merge the branch for a segment
+    shallower than the one before indexes by the mode count (`new_phi1[phi1.shape[1]:]`), so only
+    tracks whose water deepens away from node 0 are fed to it."""
+    from pykrak.coupled_modes import compute_arr_cm_pressure, get_seg_interface_grid
+    depths = [e.bottom_depth_m for e in envs]
+    if np.any(np.diff(depths) < 0):
+        raise ValueError("coupled_field: the bottom must deepen away from node 0 (see the docstring)")
+    krs, phis, zs, rhos = [], [], [], []
+    for env in envs:
+        m = oracle_modes(env, freq_hz, points_per_wavelength)
+        z = m.depth_m
+        first = np.r_[True, np.diff(z) > 0]  # an interface point appears twice: water above, sediment below
+        rho = np.where(z < env.water_depth_m, env.water_density_g_cm3, env.sediment_density_g_cm3)
+        rho = np.where((z == env.water_depth_m) & first, env.water_density_g_cm3, rho)
+        krs.append(np.ascontiguousarray(m.k))
+        phis.append(np.ascontiguousarray(m.phi))
+        zs.append(np.ascontiguousarray(z))
+        rhos.append(np.ascontiguousarray(rho, float))
+    p = compute_arr_cm_pressure(2 * np.pi * freq_hz, krs, phis, zs, rhos, [e.basement_density_g_cm3 for e in envs],
+                                [complex(e.basement_speed_m_s) for e in envs],
+                                get_seg_interface_grid(np.asarray(node_ranges_m, float)), float(source_depth_m),
+                                np.array(receiver_depths_m, float), np.array(ranges_m, float), False)
+    return -4 * np.pi * p

@@ -1,14 +1,16 @@
-"""`python -m datagen modes --env ENV.yaml --freq 150`: trapped modes at one frequency, as KRAKEN prints them."""
+"""`python -m datagen modes --env ENV.yaml --freq 150`: trapped modes at one frequency, as KRAKEN prints them
+(of a range-independent environment; a KRAKEN .env gives its own frequency)."""
 from __future__ import annotations
 
 import json
 
-from datagen.common.cli import add_band, check_band
+from datagen.common.cli import add_band, add_env, check_band
+from datagen.common.errors import ConfigError
 
 
 def add_arguments(p):
-    p.add_argument("--env", required=True, help="environment YAML (see README)")
-    p.add_argument("--freq", required=True, type=float, help="frequency (Hz)")
+    add_env(p)
+    p.add_argument("--freq", type=float, default=None, help="frequency (Hz; default: a .env's own, else required)")
     p.add_argument("--json", action="store_true", help="one JSON object instead of a table")
     add_band(p)
 
@@ -16,8 +18,16 @@ def add_arguments(p):
 def run(args) -> int:
     from datagen.physics.environment import Environment
     from datagen.physics.modes import solve
+    from datagen.physics.track import load_environment
 
-    env = Environment.from_yaml(args.env)
+    wg = load_environment(args.env, args.bty)
+    env = wg.waveguide
+    if not isinstance(env, Environment):
+        raise ConfigError("--env", args.env, "a range-independent environment (modes are per node; `field` takes a track)")
+    if args.freq is None:
+        if wg.freqs_hz is None:
+            raise ConfigError("--freq", None, "a frequency in Hz (only a KRAKEN .env carries its own)")
+        args.freq = float(wg.freqs_hz[0])
     check_band("--freq", [args.freq], args.band)
     m = solve(env, [args.freq])
     n = int(m.count[0])

@@ -154,26 +154,36 @@ class Environment:
 
     @classmethod
     def from_yaml(cls, path) -> "Environment":
-        path = Path(path)
-        if not path.is_file():
-            raise ConfigError("--env", str(path), "an existing YAML file")
-        try:
-            d = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as e:
-            raise ConfigError("--env", str(path), f"valid YAML ({e})") from None
-        return cls.from_dict(d)
+        return cls.from_dict(read_yaml_file(path))
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
 
-def _check_ssp(ssp) -> tuple:
+def read_yaml_file(path, flag: str = "--env"):
+    """The parsed YAML of an --env file, refused in one line if it is missing or not YAML."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(flag, str(path), "an existing YAML file")
     try:
-        a = np.asarray(ssp, dtype=float)
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ConfigError(flag, str(path), f"valid YAML ({e})") from None
+
+
+def pairs(field: str, value, what: str) -> np.ndarray:
+    """(N, 2) floats, N >= 1, from a list of pairs (an SSP, a bathymetry), refused in one line otherwise."""
+    try:
+        a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ConfigError("water.ssp", ssp, "a list of [depth m, speed m/s] pairs") from None
+        raise ConfigError(field, value, f"a list of [{what}] pairs") from None
     if a.ndim != 2 or a.shape[1] != 2 or len(a) < 1:
-        raise ConfigError("water.ssp", ssp, "a list of [depth m, speed m/s] pairs")
+        raise ConfigError(field, value, f"a list of [{what}] pairs")
+    return a
+
+
+def _check_ssp(ssp) -> tuple:
+    a = pairs("water.ssp", ssp, "depth m, speed m/s")
     if a[0, 0] != 0.0:
         raise ConfigError("water.ssp[0].depth", float(a[0, 0]), "0 m (the profile starts at the surface)")
     steps = np.diff(a[:, 0])
