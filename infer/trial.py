@@ -7,8 +7,11 @@ The experiment as the paper describes it, and what stands in where it gives no n
 - a towed airgun, one 2-s pulse about a minute apart: 47 pulses, 10 minutes off, 33 more (80 in
   95 minutes), the range growing from 3 to 16 km along the track (13 km in 94 min: 2.3 m/s, the
   paper's "about 2 m/s"); source depth within 5-8 m (here a slow sinusoid, seeded phase);
-- water depth within 68-73 m along the track: each pulse sees a range-independent waveguide (as the
-  replicas assume) whose depth drifts pulse to pulse (a reflected random walk, 0.25 m per pulse);
+- water depth within 68-73 m along the track, range-dependent (which the replicas are not): one
+  bathymetry from the receiver out to the far end of the track (a reflected random walk, 0.25 m per
+  BATHY_STEP_M, linear between), every pulse propagating over its own stretch of it in the adiabatic
+  field of datagen.physics.track; the hydrophone is moored 0.2 m above its own bottom, so the
+  receiver stays put while the bottom under the source drifts;
 - the seabed: one draw, uniform within the search bounds (infer.mfp.Space.bounds: Table 2's span),
   so almost surely not a grid point (checked); water column as the grid's (isovelocity 1480 m/s);
 - the source spectrum varies pulse to pulse (datagen.problem.observation.random_spectra, Sec. III D 3's family);
@@ -49,7 +52,7 @@ TRACK_M = (3000.0, 16000.0)
 DEPTH_M = (5.0, 8.0)
 DEPTH_PERIOD_S = 1800.0  # the source depth's slow swing within DEPTH_M
 WATER_DEPTH_M = (68.0, 73.0)
-WATER_STEP_M = 0.25  # per pulse
+WATER_STEP_M, BATHY_STEP_M = 0.25, 250.0  # the bathymetry's random walk: m per node, node spacing
 SNR_DB = (20.0, 10.0)  # near, far end of the track
 SYNTH_S, LEAD_S, BULK_SPEED_M_S = 4.0, 0.5, 1480.0
 SYNTH_BAND_HZ, FLAT_BAND_HZ = (80.0, 220.0), (95.0, 205.0)
@@ -62,9 +65,10 @@ class Truth:
     emission_s: np.ndarray  # (P,)
     range_m: np.ndarray
     depth_m: np.ndarray
-    water_depth_m: np.ndarray
+    water_depth_m: np.ndarray  # under the source at each pulse
     snr_db: np.ndarray
     seabed: dict  # Environment field -> value
+    bathymetry: np.ndarray  # (N, 2): range m from the receiver, water depth m
 
 
 def schedule(n: int, interval_s: float) -> np.ndarray:
@@ -80,16 +84,26 @@ def draw_truth(space, n: int, interval_s: float, snr_db, rng) -> Truth:
     r = TRACK_M[0] + frac * (TRACK_M[1] - TRACK_M[0])
     mid, amp = np.mean(DEPTH_M), np.ptp(DEPTH_M) / 2
     z = mid + amp * np.sin(2 * np.pi * (t - t[0]) / DEPTH_PERIOD_S + rng.uniform(0, 2 * np.pi))
-    w = np.empty(n)
+    nodes = np.arange(0.0, TRACK_M[1] + BATHY_STEP_M, BATHY_STEP_M)
+    w = np.empty(len(nodes))
     w[0] = rng.uniform(WATER_DEPTH_M[0] + 0.5, WATER_DEPTH_M[1] - 0.5)
-    for i in range(1, n):  # a random walk reflected at the bounds
+    for i in range(1, len(nodes)):  # a random walk reflected at the bounds
         v = w[i - 1] + rng.normal(0, WATER_STEP_M)
         lo, hi = WATER_DEPTH_M
         w[i] = lo + abs(v - lo) if v < lo else hi - abs(v - hi) if v > hi else v
     bounds = dict(zip(ENV_FIELDS, space.bounds()))
     seabed = {k: float(rng.uniform(*bounds[k])) for k in ENV_FIELDS[1:]}
     snr = snr_db[0] + (r - TRACK_M[0]) / np.ptp(TRACK_M) * (snr_db[1] - snr_db[0])
-    return Truth(t, r, z, w, snr, seabed)
+    return Truth(t, r, z, np.interp(r, nodes, w), snr, seabed, np.stack([nodes, w], 1))
+
+
+def track_of(space, truth: Truth):
+    """The trial's waveguide: the bathymetry with the truth's seabed and the grid's water column,
+    refined to the adiabatic field's node rule (datagen.physics.track.refined)."""
+    from datagen.physics.environment import Environment
+    from datagen.physics.track import Track
+    envs = [Environment(water_depth_m=d, **truth.seabed, **space.grid.fixed) for d in truth.bathymetry[:, 1]]
+    return Track(tuple(truth.bathymetry[:, 0]), tuple(envs)).refined()
 
 
 def synthesis_grid() -> tuple[np.ndarray, np.ndarray]:
@@ -102,10 +116,10 @@ def synthesis_grid() -> tuple[np.ndarray, np.ndarray]:
 def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_RATE_HZ):
     """(the recording: float64 samples at fs_hz, every pulse of `truth` plus the noise; the noiseless
     in-band spectrum |A| (P, F) at freqs_hz the front end should measure of each pulse, up to scale)."""
-    from datagen.physics.environment import Environment
-    from datagen.physics.field import pressure
+    from datagen.physics.track import solve_track, track_pressure
     from datagen.problem.observation import random_spectra
     f, taper = synthesis_grid()
+    modes = solve_track(track_of(space, truth), f)
     n_syn, n_win = int(SYNTH_S * fs_hz), int(frontend.PULSE_S * fs_hz)
     bulk = truth.range_m / BULK_SPEED_M_S
     total = int((truth.emission_s[-1] + bulk[-1] + SYNTH_S + 10.0) * fs_hz)
@@ -115,8 +129,7 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
     clean = np.empty((len(truth.range_m), on_grid.sum()))
     t0, throttle = time.perf_counter(), Throttle()
     for i in range(len(truth.range_m)):
-        env = Environment(water_depth_m=truth.water_depth_m[i], **truth.seabed, **space.grid.fixed)
-        h = pressure(env, f, [truth.depth_m[i]], [truth.range_m[i]])[0, 0].astype(np.complex128)
+        h = track_pressure(modes, None, [truth.depth_m[i]], [truth.range_m[i]])[0, 0].astype(np.complex128)
         a = h * spectra[i] * taper * np.exp(2j * np.pi * f * (bulk[i] - LEAD_S))
         # in band, the front end measures A SYNTH_S / window of a transient, and white noise of unit
         # variance gives 4 / window per frequency: scale A to the pulse's SNR (Eq. 13)
@@ -202,7 +215,10 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     print(f"trial: {out / 'trial.wav'} ({len(x) / frontend.SAMPLE_RATE_HZ / 60:.1f} min at "
           f"{frontend.SAMPLE_RATE_HZ:g} Hz), {out / 'truth.csv'}", file=sys.stderr)
     m = localize_trial(out / "trial.wav", loc, truth, clean, ds, space, focalize)
-    m.update(seed=seed, seabed=truth.seabed, water_depth_m=[float(truth.water_depth_m.min()), float(truth.water_depth_m.max())],
+    b = truth.bathymetry
+    m.update(seed=seed, seabed=truth.seabed, water_depth_m=[float(b[:, 1].min()), float(b[:, 1].max())],
+             bathymetry={"range_km": (b[:, 0] / 1e3).tolist(), "water_depth_m": b[:, 1].round(3).tolist()},
+             receiver_depth_m=track_of(space, truth).receiver_depth_m,
              snr_db=list(snr_db), paper=PAPER["sea_experiment"], bundle=str(models))
     from infer.figures import trial_figures
     m["figures"] = trial_figures(m, truth, out)
@@ -274,7 +290,8 @@ def trial_markdown(m: dict) -> str:
     lines = ["# Synthetic sea trial (Sec. IV)", "",
              f"{m['detected']} of {m['pulses']} pulses detected ({m['false_detections']} false detections); seed {m['seed']}; "
              f"seabed off the grid: " + ", ".join(f"{k} {v:.4g}" for k, v in m["seabed"].items()) + "; "
-             f"water depth {m['water_depth_m'][0]:.1f}-{m['water_depth_m'][1]:.1f} m; in-band SNR {m['snr_db'][0]:g} to "
+             f"water depth {m['water_depth_m'][0]:.1f}-{m['water_depth_m'][1]:.1f} m along the track (range-dependent, "
+             f"adiabatic modes), receiver moored at {m['receiver_depth_m']:.1f} m; in-band SNR {m['snr_db'][0]:g} to "
              f"{m['snr_db'][1]:g} dB over 3-16 km. Eq. 14 between each measured pulse and its noiseless spectrum "
              f"(front end and noise alone): median {m['frontend_phi']['median']:.3f}, worst {m['frontend_phi']['max']:.3f}.", "",
              "| method | pulses | range MAE km (paper) | depth MAE m (paper) | range error < 1.5 km % (paper) | "
