@@ -151,7 +151,8 @@ def test_summary_lists_the_nine_models_and_the_papers_schedule():
     assert len([line for line in lines if line.startswith("ResNet50-")]) == 9
     row = next(line for line in lines if line.startswith("ResNet50-1 "))
     assert "15,962,436" in row and "798,716,160" in row and "3,119,985" in row
-    assert "1.394e+10" in lines[-1]
+    assert "sample passes in all: 1.394e+10" in lines
+    assert lines[-1].startswith("predicted passes")
 
 
 @pytest.mark.parametrize("case", ["model", "missing", "unverified", "no-validation", "blocks", "batch", "devices",
@@ -313,3 +314,21 @@ def test_ray_train_restarts_a_killed_worker_from_its_checkpoint(tiny_dataset, tm
     (resumed,) = audit.glob("rank0-from*.npz")  # the killed attempt never finished: only the resumed one wrote
     start = int(resumed.stem.split("from")[1])
     assert 0 < start < steps and np.load(resumed)["step"].tolist() == list(range(start + 1, steps + 1))
+
+
+def test_label_smoothing_applies_to_training_only():
+    """loss.label_smoothing mixes uniform into the training targets; val_loss stays Eq. 12."""
+    import torch
+
+    from datagen.problem.grids import load_config
+    from train.classifier import Classifier
+    from train.config import load_train_config
+    spec = load_config("tiny").models[1]
+    cfg = load_train_config("tiny")
+    m = Classifier(spec.to_dict(), cfg.architecture(), 1e-3, 0.0, 10, 0.1, 0.01, label_smoothing=0.3)
+    logits, y = torch.randn(8, spec.n_classes), torch.randint(0, spec.n_classes, (8,))
+    plain = torch.nn.functional.cross_entropy(logits, y)
+    assert torch.isclose(m.loss(logits, y), plain)
+    smoothed = 0.7 * plain + 0.3 * -torch.log_softmax(logits, 1).mean(1).mean()
+    assert torch.isclose(m.train_loss(logits, y), smoothed, atol=1e-6)
+    assert cfg.label_smoothing == 0.0  # the paper's one-hot targets unless a config says otherwise

@@ -1,6 +1,9 @@
 """The LightningModule of one classifier of Table 3: the network, its loss, metrics and schedule.
 
-Loss: the averaged cross-entropy of Eq. 12 over the model's K classes. Metrics, on the validation
+Loss: the averaged cross-entropy of Eq. 12 over the model's K classes; in training with
+label_smoothing > 0 the one-hot target mixes in that fraction of the uniform distribution (a
+regularizer beyond the paper), while val_loss stays Eq. 12 itself, so checkpoints are chosen on the
+paper's criterion. Metrics, on the validation
 set: val_loss (Eq. 12), val_acc (Eq. 9) and, for the range and depth models, val_mae (Eq. 10) of
 the predicted class value, in km for range and m for depth; all averaged over every rank
 (sync_dist). The optimizer (the paper names none): AdamW with a linear warm-up over
@@ -28,12 +31,13 @@ def warmup_cosine(step: int, total: int, warmup: int, floor: float) -> float:
 
 class Classifier(L.LightningModule):
     def __init__(self, spec: dict, architecture: dict, lr: float, weight_decay: float, total_steps: int,
-                 warmup_fraction: float, min_lr_fraction: float, fused: bool = False):
+                 warmup_fraction: float, min_lr_fraction: float, fused: bool = False, label_smoothing: float = 0.0):
         super().__init__()
         self.save_hyperparameters()  # a checkpoint alone rebuilds the model
         self.spec = ModelSpec.from_dict(spec)
         self.net = resnet1d(self.spec.n_classes, **architecture)
         self.loss = nn.CrossEntropyLoss()
+        self.train_loss = nn.CrossEntropyLoss(label_smoothing=label_smoothing)
         # class index -> value in km (range) or m (depth), for the MAE of Eq. 10
         if self.spec.task in ("range", "depth"):
             scale = 1e-3 if self.spec.task == "range" else 1.0
@@ -46,7 +50,7 @@ class Classifier(L.LightningModule):
 
     def training_step(self, batch, batch_idx):
         x, y, _ = batch
-        loss = self.loss(self(x), y)
+        loss = self.train_loss(self(x), y)
         self.log("train_loss", loss, prog_bar=True)
         return loss
 

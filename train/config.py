@@ -6,6 +6,7 @@ holds the config's model table), and the schedule is keyed by task (interval, ra
     model:      {layers: [3, 4, 6, 3], width: 64, strides: [2, 1, 2, 2, 2]}    # train.resnet1d
     schedule:   {batch_size: 384, epochs: {interval: 1.5, range: 10, depth: 2}, max_steps: null}
     optimizer:  {lr: 1.0e-3, weight_decay: 1.0e-4, warmup_fraction: 0.02, min_lr_fraction: 0.01}
+    loss:       {label_smoothing: 0.0}
     validation: {every_n_steps: 2000, batch_size: 1024}
     checkpoint: {every_n_steps: 1000}
     loader:     {workers: 6, buffer: 65536, open_shards: 16, errors: raise, seed: 0}
@@ -28,7 +29,7 @@ from datagen.dataset.dataset import ERRORS
 from datagen.problem.labels import TASKS
 
 TRAIN_CONFIGS = CONFIG_DIR / "train"
-SECTIONS = ("model", "schedule", "optimizer", "validation", "checkpoint", "loader", "augment", "trainer")
+SECTIONS = ("model", "schedule", "optimizer", "loss", "validation", "checkpoint", "loader", "augment", "trainer")
 TRAINER_KEYS = ("accelerator", "devices", "num_nodes", "strategy", "precision")
 
 
@@ -46,6 +47,7 @@ class TrainConfig:
     weight_decay: float
     warmup_fraction: float
     min_lr_fraction: float
+    label_smoothing: float
     val_every_n_steps: int
     val_batch_size: int
     ckpt_every_n_steps: int
@@ -82,6 +84,7 @@ def load_train_config(path) -> TrainConfig:
     check_keys("schedule", sec["schedule"], ("batch_size", "epochs"), ("max_steps",))
     check_keys("schedule.epochs", sec["schedule"]["epochs"], TASKS)
     check_keys("optimizer", sec["optimizer"], ("lr", "weight_decay", "warmup_fraction", "min_lr_fraction"))
+    check_keys("loss", sec["loss"], ("label_smoothing",))
     check_keys("validation", sec["validation"], ("every_n_steps", "batch_size"))
     check_keys("checkpoint", sec["checkpoint"], ("every_n_steps",))
     check_keys("loader", sec["loader"], ("workers", "buffer", "open_shards", "errors", "seed"))
@@ -112,6 +115,7 @@ def load_train_config(path) -> TrainConfig:
         weight_decay=check_range("optimizer.weight_decay", o["weight_decay"], 0, 1),
         warmup_fraction=check_range("optimizer.warmup_fraction", o["warmup_fraction"], 0, 0.5),
         min_lr_fraction=check_range("optimizer.min_lr_fraction", o["min_lr_fraction"], 0, 1),
+        label_smoothing=check_range("loss.label_smoothing", sec["loss"]["label_smoothing"], 0, 1, hi_open=True),
         val_every_n_steps=_int("validation.every_n_steps", v["every_n_steps"], 1),
         val_batch_size=_int("validation.batch_size", v["batch_size"], 1),
         ckpt_every_n_steps=_int("checkpoint.every_n_steps", sec["checkpoint"]["every_n_steps"], 1),

@@ -295,7 +295,7 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     data = ShardDataModule(run["ds"].root, spec.name, cfg.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
                            cfg.errors, cfg.seed, Augment(cfg.snr_db, cfg.spectrum), cfg.val_batch_size)
     module = Classifier(spec.to_dict(), cfg.architecture(), cfg.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
-                        cfg.min_lr_fraction, fused=on_gpu)
+                        cfg.min_lr_fraction, fused=on_gpu, label_smoothing=cfg.label_smoothing)
     if on_gpu:
         # compiles forward in place: the parameters and the checkpoint's keys stay the network's own
         module.net.compile()

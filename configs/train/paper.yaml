@@ -20,6 +20,9 @@ optimizer:                      # the paper names none: AdamW, linear warm-up, c
   warmup_fraction: 0.01         # of the schedule's steps
   min_lr_fraction: 0.01         # the cosine ends at this fraction of lr
 
+loss:                           # Eq. 12, the cross-entropy over the model's classes
+  label_smoothing: 0.0          # the paper's one-hot targets; > 0 mixes that fraction of uniform into them
+
 validation:                     # eval/validation.tar, cut to the model's interval
   every_n_steps: 5000           # an epoch is up to 2 million steps
   batch_size: 1024
