@@ -45,28 +45,53 @@ def part(dataset, set_name: str, name: str):
     return tuple(np.concatenate(a) for a in zip(*out))
 
 
-def step_tests(loc, dataset, set_name: str) -> dict:
-    """Fig. 7 and 8 on one set: step-1 accuracy, ResNet50-2-2-R and -D MAE, with the predictions."""
+def model_test(spec, probs, n_f: int, dataset, set_name: str) -> dict:
+    """One model alone on its part of one set (Figs. 7 and 8): ResNet50-1's step-1 accuracy (Eq. 9) on
+    the 1-20 km line, ResNet50-2-2-R's range MAE (Eq. 10) on 4-11 km and -2-2-D's depth MAE at 6, 8 and
+    10 km, with the predictions; probs maps features (N, F) to class probabilities."""
     from datagen.problem.features import features
     from datagen.problem.labels import label
     from infer.cascade import class_values
-    s1 = loc.step1
-    mag, r, _ = part(dataset, set_name, "step1")
-    pred1 = loc.probs(s1.name, features(mag, loc.n_f)).argmax(1)
-    true1 = label(s1, r)
-    out = {"step1_accuracy_percent": 100 * float(np.mean(pred1 == true1)), "step1_misclassified": int(np.sum(pred1 != true1)),
-           "step1": {"range_km": (r / 1e3).tolist(), "true": true1.tolist(), "pred": pred1.tolist()}}
-    for key, model, part_name, truth in (("range", RANGE_MODEL, "step2-range", 1), ("depth", DEPTH_MODEL, "step2-depth", 2)):
-        if model not in loc.specs:
-            continue
-        mag, r, z = part(dataset, set_name, part_name)
-        spec = loc.specs[model]
-        est = class_values(spec)[loc.probs(model, features(mag, loc.n_f)).argmax(1)]
-        true = (r, r, z)[truth]
-        scale = 1e-3 if key == "range" else 1.0
-        out[f"{key}_mae_{'km' if key == 'range' else 'm'}"] = float(np.mean(np.abs(est - true)) * scale)
-        out[key] = {"true": (true * scale).tolist(), "pred": (est * scale).tolist(), "range_km": (r / 1e3).tolist()}
+    if spec.task == "interval":
+        mag, r, _ = part(dataset, set_name, "step1")
+        pred, true = probs(features(mag, n_f)).argmax(1), label(spec, r)
+        return {"step1_accuracy_percent": 100 * float(np.mean(pred == true)), "step1_misclassified": int(np.sum(pred != true)),
+                "step1": {"range_km": (r / 1e3).tolist(), "true": true.tolist(), "pred": pred.tolist()}}
+    key, part_name = {RANGE_MODEL: ("range", "step2-range"), DEPTH_MODEL: ("depth", "step2-depth")}[spec.name]
+    mag, r, z = part(dataset, set_name, part_name)
+    est = class_values(spec)[probs(features(mag, n_f)).argmax(1)]
+    true, scale = (r, 1e-3) if key == "range" else (z, 1.0)
+    return {f"{key}_mae_{'km' if key == 'range' else 'm'}": float(np.mean(np.abs(est - true)) * scale),
+            key: {"true": (true * scale).tolist(), "pred": (est * scale).tolist(), "range_km": (r / 1e3).tolist()}}
+
+
+#: the models the paper tests alone (model_test)
+TESTED_ALONE = ("interval", RANGE_MODEL, DEPTH_MODEL)
+
+
+def step_tests(loc, dataset, set_name: str) -> dict:
+    """Fig. 7 and 8 on one set: step-1 accuracy, ResNet50-2-2-R and -D MAE, with the predictions."""
+    out = {}
+    for spec in (loc.step1, *(loc.specs[m] for m in (RANGE_MODEL, DEPTH_MODEL) if m in loc.specs)):
+        out.update(model_test(spec, lambda x, name=spec.name: loc.probs(name, x), loc.n_f, dataset, set_name))
     return out
+
+
+def model_tests(bundle, name: str, dataset, sets) -> dict:
+    """A finished model of a bundle alone (no cascade, no step-1 model needed) on model_test of each set."""
+    import torch
+
+    from infer.calibration import softmax
+    from train.bundle import finished, load_network, spec_of
+    entry = finished(bundle, name)
+    spec, net = spec_of(entry), load_network(bundle, name)
+    if (spec.task if spec.task == "interval" else spec.name) not in TESTED_ALONE:
+        raise ConfigError("model", name, f"a model the paper tests alone: ResNet50-1, {RANGE_MODEL} or {DEPTH_MODEL}")
+
+    def probs(x):
+        with torch.no_grad():
+            return softmax(net(torch.from_numpy(np.ascontiguousarray(x, np.float32))).float().numpy())
+    return {s: model_test(spec, probs, entry["features"]["n_f"], dataset, s) for s in sets}
 
 
 def cascade_test(loc, dataset, set_name: str) -> dict:

@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 from datagen.common.cli import run_commands
-from oceanloc.commands import run
+from oceanloc.commands import run, scaling, sweep
 
 COMMANDS = {
     "run": (run, "the whole chain on a grid: generate and verify its dataset on Ray, train, calibrate, evaluate"),
+    "scaling": (scaling, "scaling curves from a widths x budgets sweep: power laws and the passes they predict"),
+    "sweep": (sweep, "a recipe sweep: variants of a training config, each model trained alone and scored in one table"),
 }
 
 

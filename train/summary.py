@@ -3,7 +3,41 @@ interval, classes, parameters, the schedule's steps, and (with a dataset) the ex
 from its manifest; without one, those the grid config plans."""
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 from train.config import TrainConfig
+
+
+#: what the mini's scaling curves predict (python -m oceanloc scaling) and what a GPU trains at
+#: (bench/train_gpu.py, the fit path): data files of the checkout, read where they exist
+SCALING = Path(__file__).resolve().parents[1] / "docs" / "mini" / "scaling" / "scaling.json"
+GPU_RATE = Path(__file__).resolve().parents[1] / "bench" / "results" / "train_gpu.json"
+
+
+def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
+    """Lines on the sample passes the scaling curves predict for the paper's numbers and, once a GPU
+    rate is measured, the GPU-hours they take."""
+    if not Path(scaling).is_file():
+        return [f"predicted passes: no scaling curves yet ({scaling}: python -m oceanloc scaling)"]
+    fits = json.loads(Path(scaling).read_text())["fits"]
+    rate = None
+    if Path(gpu).is_file():
+        fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
+        rate = max((c["samples_per_s"] for c in fitted), default=None)
+    lines = []
+    for model, by_width in sorted(fits.items()):
+        done = [(int(w), f) for w, f in by_width.items() if f.get("predicted_passes")]
+        if not done:
+            lines.append(f"predicted passes, {model}: none (no width's metric falls with passes)")
+            continue
+        width, f = max(done)
+        p = f["predicted_passes"]
+        hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
+            f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
+        lines.append(f"predicted passes, {model}: {p:.2g} to reach the paper's {f['target']:g} at the mini's width "
+                     f"{width} on the mini grid (a power law extrapolated from {f['runs']} runs; {scaling}); {hours}")
+    return lines
 
 
 def summary(cfg: TrainConfig, data=None, grid: str = "paper") -> str:
@@ -33,4 +67,4 @@ def summary(cfg: TrainConfig, data=None, grid: str = "paper") -> str:
         lines.append(f"{m.name:<16} {m.task:<9} {interval:<12} {m.n_classes:>7} {params:>12,} "
                      f"{cfg.epochs[m.task]:>6g} {n:>15,} {steps:>11,}")
     lines.append(f"sample passes in all: {total:.3e}")
-    return "\n".join(lines)
+    return "\n".join(lines + predicted_budget())

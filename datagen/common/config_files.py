@@ -39,11 +39,12 @@ def read_yaml(path: Path, deep: bool = False, seen: tuple = ()) -> dict:
     base = path.parent / str(raw.pop("base"))
     if not base.is_file():
         raise ConfigError("base", str(base), "an existing YAML file (relative to the config)")
-    return _merge(read_yaml(base, deep, seen + (path.resolve(),)), raw, deep)
+    return merge(read_yaml(base, deep, seen + (path.resolve(),)), raw, deep)
 
 
-def _merge(base: dict, over: dict, deep: bool) -> dict:
+def merge(base: dict, over: dict, deep: bool) -> dict:
+    """base with over's keys winning; with deep, nested mappings merge key by key."""
     out = dict(base)
     for k, v in over.items():
-        out[k] = _merge(base[k], v, deep) if deep and isinstance(v, dict) and isinstance(base.get(k), dict) else v
+        out[k] = merge(base[k], v, deep) if deep and isinstance(v, dict) and isinstance(base.get(k), dict) else v
     return out

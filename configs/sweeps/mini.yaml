@@ -1,0 +1,17 @@
+# The mini recipe sweep (python -m oceanloc sweep --sweep mini --data out/mini/data --out out/sweep):
+# ResNet50-2-2-R, the model furthest from its target, for 0.1 epoch of its 6.1 M samples (1,597 steps
+# of 384, 4 minutes each here), one change from the mini recipe per variant. Chosen on the
+# validation environment's MAE; cases 1-4 reported beside it.
+config: mini
+models: [ResNet50-2-2-R]
+common:
+  schedule: {epochs: {range: 0.1}}
+variants:
+  baseline: {}                                    # configs/train/mini.yaml as it is: lr 2e-3, batch 384
+  lr-1e-3: {optimizer: {lr: 1.0e-3}}
+  lr-4e-3: {optimizer: {lr: 4.0e-3}}
+  lr-8e-3: {optimizer: {lr: 8.0e-3}}
+  smooth-0.1: {loss: {label_smoothing: 0.1}}
+  noise: {augment: {snr_db: [5.0, 25.0], spectrum: true}}
+  batch-128: {schedule: {batch_size: 128}}         # the same samples in 3x the steps
+  width-32: {model: {width: 32}}                   # 4x the arithmetic per sample

@@ -1,0 +1,152 @@
+"""A recipe sweep (`python -m oceanloc sweep`): variants of one training config, each model trained
+alone and scored on the validation set and on the paper's tests of it, in one table.
+
+A sweep file (configs/sweeps/*.yaml) is data:
+
+    config: mini                       # the training config every variant starts from (a path, or a name in configs/train/)
+    models: [ResNet50-2-2-R]           # Table 3 models each variant trains
+    common: {schedule: {epochs: {range: 0.1}}}  # overrides every variant shares
+    variants:                          # name -> overrides of the training config, key by key
+      baseline: {}
+      lr-4e-3: {optimizer: {lr: 4.0e-3}}
+
+Each variant's config is written to OUT/configs/<variant>.yaml (`base:` the training config) and
+checked, all of them before the first model trains; each model is fitted in a process of its own
+(`python -m train fit`, as `train all` does) into OUT/<variant>/, its wall time measured around that
+process, then scored: best val_loss and its step, the last validation's accuracy and MAE (the
+validation environment, what a recipe is chosen on), and infer.evaluate.model_tests on cases 1-4
+(what is reported, not chosen on). A finished variant's OUT/<variant>/<model>/sweep.json is kept and
+not retrained. Writes OUT/sweep.csv and OUT/sweep.md.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import re
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from datagen.common.config_files import CONFIG_DIR, merge, read_yaml, resolve_config
+from datagen.common.errors import ConfigError, check_keys
+from datagen.common.files import write_json, write_text
+
+SWEEPS = CONFIG_DIR / "sweeps"
+NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+RESULT = "sweep.json"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    path: Path
+    config: Path  # the training config every variant starts from
+    models: tuple[str, ...]
+    variants: dict  # name -> overrides (common merged in)
+
+
+def load_sweep(path) -> Sweep:
+    """Read and check a sweep file; `path` may be a bare name in configs/sweeps/."""
+    from train.config import TRAIN_CONFIGS
+    path = resolve_config(path, SWEEPS)
+    raw = read_yaml(path)
+    check_keys("", raw, ("config", "models", "variants"), ("common",))
+    config = resolve_config(raw["config"], TRAIN_CONFIGS)
+    models = raw["models"]
+    if not isinstance(models, list) or not models or not all(isinstance(m, str) for m in models):
+        raise ConfigError("models", models, "a non-empty list of Table 3 model names")
+    common, variants = raw.get("common") or {}, raw["variants"]
+    if not isinstance(common, dict):
+        raise ConfigError("common", common, "a mapping of training-config overrides")
+    if not isinstance(variants, dict) or not variants:
+        raise ConfigError("variants", variants, "a non-empty mapping: name -> overrides")
+    for name, over in variants.items():
+        if not isinstance(name, str) or not NAME.match(name):
+            raise ConfigError("variants", name, "names of letters, digits, '.', '_' and '-' (a folder each)")
+        if not isinstance(over, dict | None):
+            raise ConfigError(f"variants.{name}", over, "a mapping of training-config overrides")
+    return Sweep(path, config, tuple(models),
+                 {name: merge(common, over or {}, deep=True) for name, over in variants.items()})
+
+
+def write_configs(sweep: Sweep, out) -> dict:
+    """variant -> its checked TrainConfig, each written to OUT/configs/<variant>.yaml."""
+    from train.config import load_train_config
+    cfgs = {}
+    for name, over in sweep.variants.items():
+        path = Path(out) / "configs" / f"{name}.yaml"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        text = f"# sweep {sweep.path.name}, variant {name}\n" + yaml.safe_dump(
+            {"base": str(sweep.config.resolve()), **over}, sort_keys=False)
+        if not path.is_file() or path.read_text() != text:
+            write_text(path, text)
+        try:
+            cfgs[name] = load_train_config(path)
+        except ConfigError as e:
+            raise ConfigError(f"variants.{name}.{e.field}" if e.field else f"variants.{name}", e.value, e.allowed) from None
+    return cfgs
+
+
+def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None) -> list[dict]:
+    """Train and score every variant's models (those not finished already); returns the table's rows."""
+    from datagen.dataset.dataset import Dataset
+    from train.fit import prepare
+    from train.fit_all import fit_argv
+    ds = Dataset(data)
+    names = [m["name"] for m in ds.info["models"]]
+    unknown = [m for m in sweep.models if m not in names]
+    if unknown:
+        raise ConfigError("models", unknown, f"names of this dataset's models: {names}")
+    cfgs = write_configs(sweep, out)
+    runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps) for v, cfg in cfgs.items() for m in sweep.models}
+    rows = []
+    for i, ((variant, model), run) in enumerate(runs.items()):
+        result = Path(out) / variant / model / RESULT
+        if result.is_file():
+            print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: finished, kept", file=sys.stderr, flush=True)
+        else:
+            print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: {run['steps']} steps", file=sys.stderr, flush=True)
+            t0 = time.perf_counter()
+            r = subprocess.run(fit_argv(cfgs[variant], model, data, Path(out) / variant, None, max_steps))
+            if r.returncode:
+                print(f"sweep: {variant} {model} failed (exit {r.returncode}); rerun to resume it", file=sys.stderr)
+                raise SystemExit(r.returncode)
+            write_json(result, score(run, Path(out) / variant, model, ds, time.perf_counter() - t0))
+        rows.append({"variant": variant, **json.loads(result.read_text())})
+    write_table(rows, out)
+    return rows
+
+
+def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
+    """One trained model's row: its schedule and time, validation metrics, and the paper's tests of it."""
+    from infer.evaluate import model_tests
+    from infer.paper import CASES
+    from train.bundle import finished
+    from train.plots import read_metrics
+    entry, metrics = finished(bundle, model), read_metrics(bundle / model)
+    last = {k: float(v[-1]) for k, (_, v) in metrics.items() if k.startswith("val_")}
+    tests = model_tests(bundle, model, ds, CASES)
+    key = next(k for k in tests[CASES[0]] if k.endswith(("_percent", "_km", "_m")) and not isinstance(tests[CASES[0]][k], dict))
+    return {"model": model, "steps": entry["steps"], "samples": entry["steps"] * run["cfg"].batch_size,
+            "epochs": entry["steps"] * run["cfg"].batch_size / run["samples"], "seconds": round(seconds, 1),
+            "best_val_loss": entry["best"]["val_loss"], "best_step": entry["best"]["step"],
+            **{f"last_{k}": v for k, v in sorted(last.items())},
+            "test": key, **{c: tests[c][key] for c in CASES}}
+
+
+def write_table(rows: list[dict], out) -> None:
+    """OUT/sweep.csv (every column) and OUT/sweep.md (the table to read)."""
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, cols)
+    w.writeheader()
+    w.writerows(rows)
+    write_text(Path(out) / "sweep.csv", buf.getvalue())
+    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    md = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    md += ["| " + " | ".join(fmt(r.get(c, "")) for c in cols) + " |" for r in rows]
+    write_text(Path(out) / "sweep.md", "\n".join(md) + "\n")

@@ -1,0 +1,91 @@
+"""The recipe sweep (oceanloc.sweep): real fits of the tiny dataset, its table, its resume, its bad input."""
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def sweep_cli(*args):
+    return subprocess.run([sys.executable, "-m", "oceanloc", "sweep", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True)
+
+
+def sweep_file(tmp_path, variants, models=("ResNet50-2-2-R",)):
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump({"config": "tiny", "models": list(models),
+                                 "common": {"validation": {"every_n_steps": 2}, "checkpoint": {"every_n_steps": 2}},
+                                 "variants": variants}))
+    return p
+
+
+def test_a_sweep_trains_each_variant_scores_it_and_keeps_what_is_done(tiny_dataset, tmp_path):
+    data = tiny_dataset[0]
+    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
+    s = sweep_file(tmp_path, {"base": {}, "smooth": {"loss": {"label_smoothing": 0.2}, "optimizer": {"lr": 1.0e-2}}})
+    out = tmp_path / "sweep"
+    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 4)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [row["variant"] for row in rows] == ["base", "smooth"]
+    for row in rows:
+        assert row["model"] == "ResNet50-2-2-R" and row["steps"] == "4" and row["test"] == "range_mae_km"
+        assert all(0 <= float(row[c]) <= 20 for c in ("case1", "case2", "case3", "case4", "last_val_mae_km"))
+    written = yaml.safe_load((out / "configs" / "smooth.yaml").read_text())
+    assert written["loss"] == {"label_smoothing": 0.2} and written["optimizer"] == {"lr": 1.0e-2}
+    assert written["validation"] == {"every_n_steps": 2}  # common, merged into each variant
+    assert "| smooth | ResNet50-2-2-R | 4 |" in (out / "sweep.md").read_text()
+    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 4)
+    assert r.returncode == 0 and r.stderr.count("finished, kept") == 2 and "fit ResNet50" not in r.stderr
+
+
+@pytest.mark.parametrize("variants, models, field", [
+    ({"bad": {"optimizer": {"lr": -1.0}}}, ("ResNet50-2-2-R",), "variants.bad.optimizer.lr"),
+    ({"bad": {"loss": {"label_smoothing": 1.0}}}, ("ResNet50-2-2-R",), "variants.bad.loss.label_smoothing"),
+    ({"a/b": {}}, ("ResNet50-2-2-R",), "variants"),
+    ({"ok": {}}, ("ResNet50-9",), "models"),
+])
+def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tmp_path, variants, models, field):
+    out = tmp_path / "sweep"
+    r = sweep_cli("--sweep", sweep_file(tmp_path, variants, models), "--data", tiny_dataset[0], "--out", out)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), r.stderr
+    assert not any(out.glob("*/*/best.ckpt"))
+
+
+def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
+    """A sweep directory written by hand: runs on an exact power law recover it, and the prediction is
+    the passes where it meets the paper's number; train summary turns that into GPU-hours once a rate
+    is measured."""
+    from oceanloc.scaling import scaling
+    from train.summary import predicted_budget
+    runs = tmp_path / "runs"
+    (runs / "configs").mkdir(parents=True)
+    rows = ["variant,model,steps,samples,seconds,case1,case2,case3,case4"]
+    for width in (8, 16):
+        (runs / "configs" / f"w{width}.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: {width}}}\n")
+        a = 40.0 if width == 8 else 20.0
+        for passes in (1e5, 1e6, 1e7):
+            mae = a * passes ** -0.5
+            rows.append(f"w{width},ResNet50-2-2-R,1,{int(passes)},1.0,{mae},{mae},{mae},{mae}")
+            acc = 100 - 2 * a * passes ** -0.25
+            rows.append(f"w{width},ResNet50-1,1,{int(passes)},1.0,{acc},{acc},{acc},{acc}")
+    (runs / "sweep.csv").write_text("\n".join(rows) + "\n")
+    # the same variant names twice: each variant's rows belong to its width
+    out = tmp_path / "out"
+    fits = scaling(runs, out)["fits"]
+    f = fits["ResNet50-2-2-R"]["16"]
+    assert f["b"] == pytest.approx(0.5) and f["a"] == pytest.approx(20.0)
+    assert f["predicted_passes"] == pytest.approx((20.0 / 0.08) ** 2)
+    assert fits["ResNet50-1"]["8"]["predicted_passes"] == pytest.approx((80.0 / 2.1) ** 4, rel=1e-6)
+    assert (out / "scaling.png").stat().st_size > 20_000 and (out / "scaling.csv").is_file()
+    lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
+    assert len(lines) == 2 and all("no GPU rate measured yet" in line for line in lines)
+    gpu = tmp_path / "gpu.json"
+    gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
+    line = next(s for s in predicted_budget(out / "scaling.json", gpu) if "ResNet50-2-2-R" in s)
+    assert f"{(20.0 / 0.08) ** 2 / 1e5 / 3600:.3g} GPU-hours at the measured 100,000 samples/s" in line
