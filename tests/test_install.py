@@ -31,3 +31,6 @@ def test_installed_package_has_its_configs_and_plans_without_the_checkout(tmp_pa
     r = subprocess.run([sys.executable, "-m", "train", "summary", "--config", "paper"], cwd=elsewhere, env=env,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and str(target) in r.stdout and "15,962,436" in r.stdout, r.stderr[-3000:]
+    r = subprocess.run([sys.executable, "-c", "import oceanloc.sweep as s; print(s.load_sweep('mini-scaling').path)"],
+                       cwd=elsewhere, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.startswith(str(target)), r.stderr[-3000:]
