@@ -1,5 +1,5 @@
 # Which grid the mini should be (python -m oceanloc sweep --sweep mini-grid --data DATA --out OUT, once
-# on out/mini/data from configs/mini.yaml and once on the dataset of configs/mini-sensitive.yaml):
+# on a dataset of configs/mini.yaml and once on one of configs/mini-every-other.yaml):
 # the same recipe, ResNet50-1 for 0.03 epoch and ResNet50-2-2-R for 0.1 epoch, on each.
 config: mini
 models: [ResNet50-1, ResNet50-2-2-R]

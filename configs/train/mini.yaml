@@ -1,5 +1,7 @@
-# The mini reproduction's training (about one CPU-hour on 2 cores with generation and evaluation):
-# a smaller ResNet through the same class, most of the budget on ResNet50-1 (the step-1 target).
+# The mini reproduction's training (docs/mini/README.md: the sweep that chose it, what it reaches):
+# a smaller ResNet through the same class (Table 1's blocks, one per stage, 16 filters), a peak
+# learning rate 4x the paper's-style 2e-3 (the sweep's best: ResNet50-2-2-R's validation MAE 0.81
+# km against 1.03 at 0.1 epoch), and the budget spread so that the step-2 models get real epochs.
 base: paper.yaml
 
 model:
@@ -8,12 +10,12 @@ model:
 
 schedule:
   epochs:
-    interval: 0.12              # of 16.5 M samples: 5,157 steps
-    range: 0.04                 # 450-640 steps
-    depth: 0.03                 # 340-480 steps
+    interval: 0.15              # of 16.5 M samples: 6,446 steps
+    range: 0.2                  # 2,300-3,200 steps each
+    depth: 0.12                 # 1,380-1,900 steps each
 
 optimizer:
-  lr: 2.0e-3
+  lr: 8.0e-3
   warmup_fraction: 0.03
 
 validation:
@@ -21,7 +23,7 @@ validation:
   batch_size: 2048
 
 checkpoint:
-  every_n_steps: 100
+  every_n_steps: 200
 
 loader:
   workers: 1
