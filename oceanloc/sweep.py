@@ -91,8 +91,9 @@ def write_configs(sweep: Sweep, out) -> dict:
     return cfgs
 
 
-def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None) -> list[dict]:
-    """Train and score every variant's models (those not finished already); returns the table's rows."""
+def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None) -> list[dict]:
+    """Train and score every variant's models (those not finished already), or the variants named in
+    `only`; returns the table's rows."""
     from datagen.dataset.dataset import Dataset
     from train.fit import prepare
     from train.fit_all import fit_argv
@@ -101,7 +102,10 @@ def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None) -> list[dic
     unknown = [m for m in sweep.models if m not in names]
     if unknown:
         raise ConfigError("models", unknown, f"names of this dataset's models: {names}")
-    cfgs = write_configs(sweep, out)
+    unknown = sorted(set(only or []) - set(sweep.variants))
+    if unknown:
+        raise ConfigError("--variants", unknown, f"variants of {sweep.path.name}: {list(sweep.variants)}")
+    cfgs = {v: c for v, c in write_configs(sweep, out).items() if not only or v in only}
     runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps) for v, cfg in cfgs.items() for m in sweep.models}
     rows = []
     for i, ((variant, model), run) in enumerate(runs.items()):

@@ -48,10 +48,12 @@ def test_a_sweep_trains_each_variant_scores_it_and_keeps_what_is_done(tiny_datas
     ({"bad": {"loss": {"label_smoothing": 1.0}}}, ("ResNet50-2-2-R",), "variants.bad.loss.label_smoothing"),
     ({"a/b": {}}, ("ResNet50-2-2-R",), "variants"),
     ({"ok": {}}, ("ResNet50-9",), "models"),
+    ({"ok": {}}, ("ResNet50-2-2-R",), "--variants"),
 ])
 def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tmp_path, variants, models, field):
     out = tmp_path / "sweep"
-    r = sweep_cli("--sweep", sweep_file(tmp_path, variants, models), "--data", tiny_dataset[0], "--out", out)
+    extra = ("--variants", "nope") if field == "--variants" else ()
+    r = sweep_cli("--sweep", sweep_file(tmp_path, variants, models), "--data", tiny_dataset[0], "--out", out, *extra)
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), r.stderr
     assert not any(out.glob("*/*/best.ckpt"))

@@ -140,6 +140,7 @@ def test_all_trains_what_is_missing_and_skips_what_is_finished(tiny_dataset, tmp
     assert r.returncode == 0, r.stderr[-3000:]
     assert set(json.loads((tmp_path / "runs" / "models.json").read_text())["models"]) == {"ResNet50-2-4-R",
                                                                                             "ResNet50-2-4-D"}
+    assert (tmp_path / "runs" / "learning_curves.png").stat().st_size > 20_000  # Fig. 6 of every model, one figure
     r = train(*args)
     assert r.returncode == 0 and r.stderr.count("finished, skipped") == 2 and "model 1/" not in r.stderr
 

@@ -50,5 +50,9 @@ def fit_all(cfg: TrainConfig, data, out, models: list[str] | None = None, traine
         if r.returncode:
             print(f"all: {name} failed (exit {r.returncode}); rerun the same command to resume it", file=sys.stderr)
             return r.returncode
-    print(f"all: {len(models or names)} models in {out}/models.json", file=sys.stderr)
+    from train.plots import plot_learning_curves
+    bundle = read_bundle(out)
+    done = [(n, bundle[n]["samples_per_epoch"] / cfg.batch_size) for n in names if n in bundle]
+    figure = plot_learning_curves(out, done) if done else None
+    print(f"all: {len(models or names)} models in {out}/models.json; learning curves: {figure}", file=sys.stderr)
     return 0
