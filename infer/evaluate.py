@@ -45,6 +45,25 @@ def part(dataset, set_name: str, name: str):
     return tuple(np.concatenate(a) for a in zip(*out))
 
 
+#: the confidence level of every interval the report gives
+CONFIDENCE = 0.95
+BOOTSTRAP = 2000  # resamples of the MAE's percentile bootstrap (seeded: the report is reproducible)
+
+
+def wilson(k: int, n: int, level: float = CONFIDENCE) -> list[float]:
+    """Wilson score interval of a proportion k/n, in percent."""
+    from scipy.stats import binomtest
+    ci = binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
+    return [100 * float(ci.low), 100 * float(ci.high)]
+
+
+def mae_interval(errors, level: float = CONFIDENCE) -> list[float]:
+    """Percentile-bootstrap interval of the mean of |errors| (samples resampled with replacement)."""
+    e = np.abs(np.asarray(errors, float))
+    means = e[np.random.default_rng(0).integers(0, len(e), (BOOTSTRAP, len(e)))].mean(1)
+    return [float(np.quantile(means, (1 - level) / 2)), float(np.quantile(means, (1 + level) / 2))]
+
+
 def model_test(spec, probs, n_f: int, dataset, set_name: str) -> dict:
     """One model alone on its part of one set (Figs. 7 and 8): ResNet50-1's step-1 accuracy (Eq. 9) on
     the 1-20 km line, ResNet50-2-2-R's range MAE (Eq. 10) on 4-11 km and -2-2-D's depth MAE at 6, 8 and
@@ -56,12 +75,14 @@ def model_test(spec, probs, n_f: int, dataset, set_name: str) -> dict:
         mag, r, _ = part(dataset, set_name, "step1")
         pred, true = probs(features(mag, n_f)).argmax(1), label(spec, r)
         return {"step1_accuracy_percent": 100 * float(np.mean(pred == true)), "step1_misclassified": int(np.sum(pred != true)),
+                "step1_accuracy_ci95": wilson(int(np.sum(pred == true)), len(true)),
                 "step1": {"range_km": (r / 1e3).tolist(), "true": true.tolist(), "pred": pred.tolist()}}
     key, part_name = {RANGE_MODEL: ("range", "step2-range"), DEPTH_MODEL: ("depth", "step2-depth")}[spec.name]
     mag, r, z = part(dataset, set_name, part_name)
     est = class_values(spec)[probs(features(mag, n_f)).argmax(1)]
     true, scale = (r, 1e-3) if key == "range" else (z, 1.0)
-    return {f"{key}_mae_{'km' if key == 'range' else 'm'}": float(np.mean(np.abs(est - true)) * scale),
+    name = f"{key}_mae_{'km' if key == 'range' else 'm'}"
+    return {name: float(np.mean(np.abs(est - true)) * scale), f"{name}_ci95": mae_interval((est - true) * scale),
             key: {"true": (true * scale).tolist(), "pred": (est * scale).tolist(), "range_km": (r / 1e3).tolist()}}
 
 
@@ -210,13 +231,17 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
 
 def report_markdown(m: dict) -> str:
     p = PAPER
-    rows = ["| case | step-1 accuracy % (paper) | ResNet50-2-2-R MAE km (paper) | ResNet50-2-2-D MAE m (paper) | "
+    rows = ["Brackets: 95 % intervals (Wilson for accuracy, percentile bootstrap for MAE) over the samples of each test.\n",
+            "| case | step-1 accuracy % (paper) | ResNet50-2-2-R MAE km (paper) | ResNet50-2-2-D MAE m (paper) | "
             "cascade range MAE km | cascade depth MAE m | 90% CI coverage range / depth |", "|---|---|---|---|---|---|---|"]
+    ci = lambda t, key, f: f" [{t[key][0]:{f}}, {t[key][1]:{f}}]" if key in t else ""  # noqa: E731
     for c in CASES:
         t, k = m["cases"][c], m["cascade"][c]
-        rows.append(f"| {c} | {t['step1_accuracy_percent']:.1f} ({p['step1_accuracy_percent'][c]}) | "
-                    f"{t.get('range_mae_km', float('nan')):.3f} ({p['range_mae_km'][c]}) | "
-                    f"{t.get('depth_mae_m', float('nan')):.2f} ({p['depth_mae_m'][c]}) | {k['range_mae_km']:.3f} | "
+        rows.append(f"| {c} | {t['step1_accuracy_percent']:.1f}{ci(t, 'step1_accuracy_ci95', '.1f')} "
+                    f"({p['step1_accuracy_percent'][c]}) | "
+                    f"{t.get('range_mae_km', float('nan')):.3f}{ci(t, 'range_mae_km_ci95', '.3f')} ({p['range_mae_km'][c]}) | "
+                    f"{t.get('depth_mae_m', float('nan')):.2f}{ci(t, 'depth_mae_m_ci95', '.2f')} ({p['depth_mae_m'][c]}) | "
+                    f"{k['range_mae_km']:.3f} | "
                     f"{k['depth_mae_m']:.2f} | {100 * k['range_coverage_90']:.0f}% / {100 * k['depth_coverage_90']:.0f}% |")
     other = m.get("compare", {}).get("snr", {})
     snr = ["| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |"

@@ -221,3 +221,17 @@ def test_a_bundle_with_only_what_fig_10_needs_can_be_compared_but_not_localized(
         loc.localize(np.ones((2, 101)))
     with pytest.raises(ConfigError, match=r"missing \['ResNet50-2-1-R'\]"):
         Localizer(part, need=("ResNet50-2-1-R",))
+
+
+def test_the_reports_intervals_cover_what_they_say():
+    """Wilson intervals for accuracies, percentile-bootstrap intervals for MAEs (seeded): a 95 %
+    interval of the MAE of N(0, 1) errors covers its mean sqrt(2/pi) in about 95 of 100 draws."""
+    import numpy as np
+
+    from infer.evaluate import mae_interval, wilson
+    lo, hi = wilson(94, 96)
+    assert 92.5 < lo < 93.0 and 99.3 < hi < 99.5 and wilson(10, 10)[1] == pytest.approx(100.0)
+    rng = np.random.default_rng(5)
+    covered = sum(lo <= np.sqrt(2 / np.pi) <= hi for lo, hi in (mae_interval(rng.normal(0, 1, 71)) for _ in range(100)))
+    assert 88 <= covered <= 99
+    assert mae_interval([1.0, -1.0, 1.0]) == [1.0, 1.0]
