@@ -8,6 +8,11 @@ over a seeded sample of the Table 2 grid.
 
     python bench/replicas.py            # 24 environments, writes bench/results/replicas.json
     python bench/replicas.py --quick    # 3 environments, prints only
+
+The track arm (datagen.physics.track): the same replica (101 f x 30 depths x 191 ranges) of a
+range-dependent track, a grid environment's seabed under a bathymetry from 68 m at the receiver to
+73 m at 20 km, refined by the node rule; its time against its node count x one range-independent
+solve of the same band, the two timed alternately, track by track.
 """
 import os
 
@@ -63,10 +68,35 @@ def timed_job(spectra, env):
     return t1 - t0, t2 - t1
 
 
+def track_arm(envs) -> dict:
+    """Seconds of a refined 68-73 m track's replica against nodes x one range-independent solve."""
+    from datagen.physics.track import Track, track_pressure
+    ratios, track_s, solve_s, nodes = [], [], [], []
+    for env in envs:
+        tr = Track((0.0, 20000.0), (env.replace(water_depth_m=68.0), env.replace(water_depth_m=73.0))).refined()
+        t0 = time.perf_counter()
+        p = track_pressure(tr, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
+        t1 = time.perf_counter()
+        one = []
+        for node in tr.envs[::max(1, len(tr.envs) // 8)]:  # eight of its nodes, one solve each
+            s0 = time.perf_counter()
+            solve(node, FREQS_HZ)
+            one.append(time.perf_counter() - s0)
+        assert np.isfinite(p).all()
+        track_s.append(t1 - t0)
+        solve_s.append(float(np.median(one)))
+        nodes.append(len(tr.ranges_m))
+        ratios.append((t1 - t0) / (len(tr.ranges_m) * solve_s[-1]))
+    return {"tracks": len(envs), "nodes": int(np.median(nodes)), "seconds_per_track": round(float(np.median(track_s)), 3),
+            "seconds_per_range_independent_solve": round(float(np.median(solve_s)), 4),
+            "track_over_nodes_x_solve": round(float(np.median(ratios)), 2)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--envs", type=int, default=24, help="grid environments timed (default 24)")
     ap.add_argument("--quick", action="store_true", help="3 environments, nothing written")
+    ap.add_argument("--tracks", type=int, default=3, help="tracks timed in the track arm (default 3)")
     ap.add_argument("--core", type=int, default=None, help="CPU to pin to (default: the last allowed)")
     args = ap.parse_args(argv)
     n_envs = 3 if args.quick else args.envs
@@ -89,6 +119,7 @@ def main(argv=None) -> int:
     for env in envs[1:]:
         for name, field in fields.items():
             sec[name].append(timed_job(field, env))
+    track = track_arm(envs[1:1 + max(1, 1 if args.quick else args.tracks)])
     ms = {name: 1e3 * np.array(s) for name, s in sec.items()}  # (envs, 2)
     total = {name: m.sum(1) for name, m in ms.items()}
     result = {
@@ -102,6 +133,7 @@ def main(argv=None) -> int:
         "engine_field_ms": round(float(np.median(ms["engine"][:, 0])), 2),
         "pykrak_field_ms": round(float(np.median(ms["pykrak"][:, 0])), 2),
         "features_ms": round(float(np.median(np.r_[ms["engine"][:, 1], ms["pykrak"][:, 1]])), 2),
+        "track": track,
         "envs": n_envs,
         "freqs": FREQS_HZ.size, "source_depths": SOURCE_DEPTHS_M.size, "ranges": RANGES_M.size,
         "pykrak_points_per_wavelength": po.KRAKEN_DEFAULT_PPW,
