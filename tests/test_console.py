@@ -17,6 +17,8 @@ NOISE_SEEN = [  # lines as `make run` printed them before the filter
     "TPU available: False, using: 0 TPU cores",
     "Using bfloat16 Automatic Mixed Precision (AMP)",
     "[2026-12-16 15:44:07,325 I 2634 2634] authentication_token_loader.cc:421: Generated new authentication token and saved to /root/.ray/auth_token",
+    "/x/lightning/pytorch/callbacks/throughput_monitor.py:140: When using the `ThroughputMonitor`, you need to define a "
+    "`flops_per_batch` attribute or property in Classifier to compute the FLOPs.",
 ]
 OURS = [
     "fit ResNet50-1: step 61/240 (25%), 4,191 samples/s, ETA 16 s, val_loss 0.8542",
