@@ -1,0 +1,104 @@
+"""What this CPU gives the mini network (configs/train/mini.yaml): eager against torch.compile, and
+the loader's share of a real fit's step, in one run.
+
+    python bench/mini_cpu.py [--steps 60]     # the "mini" section of bench/results/train.json
+
+Arms on one fixed synthetic batch (384 unit-norm 101-frequency features, K = 71 classes:
+ResNet50-2-2-R through the mini's class, layers [1, 1, 1, 1], width 16), forward + cross-entropy +
+backward + AdamW, under the precision train.fit picks here (bf16 autocast on a CPU with native
+bf16), torch at 2 threads: eager, and torch.compile (inductor) of the same model after its
+compile; the arms alternate step by step so drift hits both; samples/s = batch / median step.
+The loader's share: samples/s of `python -m train fit` of the mini's ResNet50-2-2-R on --data for
+--fit-steps steps (Lightning, the loader in its one worker process, validation off) against the
+eager step alone: share = 1 - fit rate / step rate.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from torch import nn
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from train.config import load_train_config  # noqa: E402
+from train.resnet1d import resnet1d  # noqa: E402
+
+
+def step(model, opt, x, t, bf16: bool):
+    t0 = time.perf_counter()
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        loss = nn.functional.cross_entropy(model(x), t)
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    opt.step()
+    return time.perf_counter() - t0
+
+
+def fit_rate(data: str, steps: int) -> float:
+    """samples/s of a real fit's last progress line."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = Path(tmp) / "fit.yaml"
+        cfg.write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nvalidation: {{every_n_steps: 100000}}\n")
+        r = subprocess.run([sys.executable, "-m", "train", "fit", "--config", str(cfg), "--model", "ResNet50-2-2-R",
+                            "--data", data, "--out", str(Path(tmp) / "runs"), "--max-steps", str(steps)],
+                           cwd=ROOT, capture_output=True, text=True)
+        rates = re.findall(r"([\d,]+) samples/s", r.stderr)
+        if r.returncode or not rates:
+            raise SystemExit(f"fit failed: {r.stderr[-2000:]}")
+        return float(rates[-1].replace(",", ""))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--data", default="out/mini/data", help="a verified mini dataset (make mini, or datagen generate)")
+    ap.add_argument("--fit-steps", type=int, default=300)
+    args = ap.parse_args(argv)
+    torch.set_num_threads(2)
+    from train.fit import trainer_settings
+    cfg = load_train_config("mini")
+    bf16 = trainer_settings(cfg)["precision"] == "bf16-mixed"
+    torch.manual_seed(0)
+    x = nn.functional.normalize(torch.rand(384, 101), dim=1)
+    t = torch.randint(0, 71, (384,))
+    arms = {}
+    for name in ("eager", "compiled"):
+        torch.manual_seed(0)
+        model = resnet1d(71, **cfg.architecture())
+        opt = torch.optim.AdamW(model.parameters(), lr=1e-3)
+        t0 = time.perf_counter()
+        if name == "compiled":
+            model = torch.compile(model)
+        for _ in range(3):
+            step(model, opt, x, t, bf16)
+        arms[name] = {"model": model, "opt": opt, "warmup_s": time.perf_counter() - t0, "times": []}
+    for _ in range(args.steps):
+        for a in arms.values():
+            a["times"].append(step(a["model"], a["opt"], x, t, bf16))
+    out = {"precision": "bf16-mixed" if bf16 else "32-true", "batch": 384, "threads": 2}
+    for name, a in arms.items():
+        out[name] = {"samples_per_s": round(384 / statistics.median(a["times"])), "warmup_s": round(a["warmup_s"], 1)}
+    out["compile_speedup"] = round(out["compiled"]["samples_per_s"] / out["eager"]["samples_per_s"], 2)
+    out["fit_samples_per_s"] = round(fit_rate(args.data, args.fit_steps))
+    out["loader_share"] = round(1 - out["fit_samples_per_s"] / out["eager"]["samples_per_s"], 2)
+    print(json.dumps(out, indent=1))
+    path = ROOT / "bench" / "results" / "train.json"
+    result = json.loads(path.read_text()) if path.is_file() else {}
+    result["mini"] = out
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote the \"mini\" section of {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
