@@ -34,7 +34,7 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     # range-dependent: one bathymetry out to the far end, the hydrophone moored 0.2 m above its own bottom
     b = m["bathymetry"]
     assert b["range_km"][0] == 0 and b["range_km"][-1] >= 16 and np.ptp(b["water_depth_m"]) > 0.5
-    assert m["receiver_depth_m"] == pytest.approx(b["water_depth_m"][0] - 0.2)
+    assert m["receiver_depth_m"] == pytest.approx(b["water_depth_m"][0] - 0.2, abs=1e-3)  # the profile is kept to 1 mm
     np.testing.assert_allclose(rows["water_depth_m"], np.interp(rows["range_km"], b["range_km"], b["water_depth_m"]), atol=1e-3)
     assert rows["snr_db"][0] > rows["snr_db"][-1]  # noise grows with range
     # the seabed is off the grid: no training environment has it
