@@ -50,12 +50,14 @@ def test_a_sweep_trains_each_variant_scores_it_and_keeps_what_is_done(tiny_datas
     ({"ok": {}}, ("ResNet50-9",), "models"),
     ({"ok": {}}, ("ResNet50-2-2-R",), "--variants"),
 ])
-def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tmp_path, variants, models, field):
+def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tmp_path, variants, models, field, capsys):
+    from oceanloc.cli import main  # in process: the command's one-line errors, without a start-up each
     out = tmp_path / "sweep"
-    extra = ("--variants", "nope") if field == "--variants" else ()
-    r = sweep_cli("--sweep", sweep_file(tmp_path, variants, models), "--data", tiny_dataset[0], "--out", out, *extra)
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), r.stderr
+    extra = ["--variants", "nope"] if field == "--variants" else []
+    code = main(["sweep", "--sweep", str(sweep_file(tmp_path, variants, models)), "--data", str(tiny_dataset[0]),
+                 "--out", str(out), *extra])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), lines
     assert not any(out.glob("*/*/best.ckpt"))
 
 

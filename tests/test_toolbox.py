@@ -90,11 +90,12 @@ def test_field_takes_the_env_defaults_and_a_bty(tmp_path):
     ({"nrd": "2", "rd": "60.0 69.8"}, "--env NRD"),
     ({"bot": "A~"}, "--bty"),
 ])
-def test_what_the_engine_does_not_model_is_refused_by_name(tmp_path, changes, field):
+def test_what_the_engine_does_not_model_is_refused_by_name(tmp_path, changes, field, capsys):
+    from datagen.cli import main  # in process: the command table and its one-line errors, without a start-up each
     out = tmp_path / "p.npy"
-    r = cli("field", "--env", env_file(tmp_path, **changes), "--out", out)
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}"), r.stderr
+    code = main(["field", "--env", str(env_file(tmp_path, **changes)), "--out", str(out)])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}"), lines
     assert not out.exists()
 
 

@@ -155,11 +155,12 @@ def test_field_of_a_track_file_is_the_adiabatic_field(tmp_path):
     ({**env_keys(), "bathymetry": "deep"}, (), "bathymetry"),
     ({**env_keys(), "bathymetry": [[0.0, 70.0], [10.0, 40.0]]}, ("--depths", "10:50:10"), "--depths[4]"),
 ])
-def test_bad_tracks_get_one_line_and_exit_2_with_nothing_written(tmp_path, doc, args, field_name):
+def test_bad_tracks_get_one_line_and_exit_2_with_nothing_written(tmp_path, doc, args, field_name, capsys):
+    from datagen.cli import main  # in process: the command table and its one-line errors, without a start-up each
     out = tmp_path / "p.npy"
-    r = cli("field", "--env", track_yaml(tmp_path, doc), "--out", out, *args)
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field_name}:"), r.stderr
+    code = main(["field", "--env", str(track_yaml(tmp_path, doc)), "--out", str(out), *args])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field_name}:"), lines
     assert not out.exists() and list(tmp_path.iterdir()) == [tmp_path / "track.yaml"]
 
 
