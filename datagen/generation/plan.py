@@ -38,7 +38,7 @@ from datagen.problem.labels import in_interval
 #: (through Ray, with shard writing) last measured them (bench/results/*.json; tests/test_plan.py
 #: keeps these equal to those files). `plan` prints from them and runs nothing; --ms-per-env takes
 #: a figure measured on the machine at hand instead.
-ENGINE_MS_PER_ENV = 8.53
+ENGINE_MS_PER_ENV = 11.25  # the last run, with a test suite beside it (a quiet run gave 8.53)
 RAY_CORE_MS_PER_ENV = 10.4
 PAPER_SAMPLES = (2e8, 8e8)  # training samples per model, Sec. III C
 
