@@ -15,7 +15,6 @@ Writes OUT/scaling.csv (every run), OUT/scaling.json (the fits and predictions) 
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
@@ -27,8 +26,16 @@ CASE_COLUMNS = ("case1", "case2", "case3", "case4")
 #: the paper's mean over cases 1-4 of each model's reported metric (infer.paper.PAPER, Figs. 7 and 8)
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
           "ResNet50-2-2-R": ("range MAE km", lambda mae: mae)}
-#: the paper's schedule in sample passes (configs/train/paper.yaml through train.summary)
-PAPER_PASSES = {"ResNet50-1": 1.5 * 798_716_160, "ResNet50-2-2-R": 10 * 296_881_920}
+
+
+def paper_passes() -> dict:
+    """The paper's schedule in sample passes per model: configs/train/paper.yaml's epochs x the paper
+    grid's samples per epoch (datagen.generation.plan), as train summary counts them."""
+    from datagen.generation.plan import make_plan
+    from datagen.problem.grids import load_config
+    from train.config import load_train_config
+    plan, cfg = make_plan(load_config("paper")), load_train_config("paper")
+    return {m.name: cfg.epochs[m.task] * plan.samples(m) for m in plan.config.models if m.name in METRIC}
 
 
 def paper_targets() -> dict:
@@ -75,7 +82,7 @@ def plot(rows: list[dict], fits: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    targets = paper_targets()
+    targets, schedule = paper_targets(), paper_passes()
     models = sorted(fits)
     fig, axes = plt.subplots(1, len(models), figsize=(5.2 * len(models), 3.8), dpi=150)
     for ax, model in zip(np.atleast_1d(axes), models):
@@ -90,7 +97,7 @@ def plot(rows: list[dict], fits: dict, path: Path) -> None:
                 ax.loglog(xs, f["a"] * xs ** -f["b"], "-", color=color, lw=1,
                           label=f"fit: {f['a']:.3g} x passes^-{f['b']:.2f}")
         ax.axhline(targets[model], color="k", ls="--", lw=1, label=f"paper: {targets[model]:.3g}")
-        ax.axvline(PAPER_PASSES[model], color="gray", ls=":", lw=1, label="paper's schedule")
+        ax.axvline(schedule[model], color="gray", ls=":", lw=1, label="paper's schedule")
         ax.set_xlabel("sample passes")
         ax.set_ylabel(f"{METRIC[model][0]}, mean of cases 1-4")
         ax.set_title(model)
@@ -109,21 +116,7 @@ def scaling(runs, out) -> dict:
     cols = list(rows[0])
     lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
     write_text(out / "scaling.csv", "\n".join(lines) + "\n")
-    result = {"fits": fits, "paper_passes": PAPER_PASSES, "runs": str(runs)}
+    result = {"fits": fits, "paper_passes": paper_passes(), "runs": str(runs)}
     write_json(out / "scaling.json", result)
     plot(rows, fits, out / "scaling.png")
     return result
-
-
-def predicted_passes(path) -> dict:
-    """model -> (width, predicted passes) of the widest fitted width in a scaling.json, or {} if none."""
-    path = Path(path)
-    if not path.is_file():
-        return {}
-    fits = json.loads(path.read_text())["fits"]
-    out = {}
-    for model, by_width in fits.items():
-        done = [(int(w), f["predicted_passes"]) for w, f in by_width.items() if f.get("predicted_passes")]
-        if done:
-            out[model] = max(done)
-    return out

@@ -80,9 +80,6 @@ class Track:
         """Water depth (m) at each range: linear between nodes, the last node's beyond."""
         return np.interp(ranges_m, self.ranges_m, [e.water_depth_m for e in self.envs])
 
-    def is_range_independent(self) -> bool:
-        return all(e == self.envs[0] for e in self.envs)
-
     def refined(self, max_range_step_m: float = MAX_RANGE_STEP_M, max_depth_step_m: float = MAX_DEPTH_STEP_M,
                 max_relative_step: float = MAX_RELATIVE_STEP) -> "Track":
         """The same track with nodes inserted (parameters interpolated linearly) in every segment whose
