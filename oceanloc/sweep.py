@@ -135,8 +135,9 @@ def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
     last = {k: float(v[-1]) for k, (_, v) in metrics.items() if k.startswith("val_")}
     tests = model_tests(bundle, model, ds, CASES)
     key = next(k for k in tests[CASES[0]] if k.endswith(("_percent", "_km", "_m")) and not isinstance(tests[CASES[0]][k], dict))
-    return {"model": model, "steps": entry["steps"], "samples": entry["steps"] * run["cfg"].batch_size,
-            "epochs": entry["steps"] * run["cfg"].batch_size / run["samples"], "seconds": round(seconds, 1),
+    return {"model": model, "steps": entry["steps"], "batch_size": entry["batch_size"],
+            "samples": entry["steps"] * entry["batch_size"],
+            "epochs": entry["steps"] * entry["batch_size"] / run["samples"], "seconds": round(seconds, 1),
             "best_val_loss": entry["best"]["val_loss"], "best_step": entry["best"]["step"],
             **{f"last_{k}": v for k, v in sorted(last.items())},
             "test": key, **{c: tests[c][key] for c in CASES}}

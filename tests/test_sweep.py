@@ -93,3 +93,10 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
     line = next(s for s in predicted_budget(out / "scaling.json", gpu) if "ResNet50-2-2-R" in s)
     assert f"{(20.0 / 0.08) ** 2 / 1e5 / 3600:.3g} GPU-hours at the measured 100,000 samples/s" in line
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.yaml")))
+def test_every_shipped_sweep_loads_and_its_variants_check(name, tmp_path):
+    from oceanloc.sweep import load_sweep, write_configs
+    sweep = load_sweep(name)
+    assert set(write_configs(sweep, tmp_path)) == set(sweep.variants)  # each variant's config, checked

@@ -131,15 +131,20 @@ def test_killed_run_resumes_with_the_rest_of_its_epoch(tiny_dataset, tmp_path):
 
 
 def test_all_trains_what_is_missing_and_skips_what_is_finished(tiny_dataset, tmp_path):
+    """Also: a batch grown by min_batch_per_rank (512 on one process) is what the fit trains on, at the
+    lr rule's peak, and what the bundle records."""
     data = tiny_dataset[0]
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
-    cfg = config(tmp_path, validation={"every_n_steps": 5})
+    cfg = config(tmp_path, validation={"every_n_steps": 5}, schedule={"min_batch_per_rank": 512})
     args = ["all", "--config", cfg, "--data", data, "--out", tmp_path / "runs", "--max-steps", 5,
             "--models", "ResNet50-2-4-R", "ResNet50-2-4-D"]
     r = train(*args)
     assert r.returncode == 0, r.stderr[-3000:]
-    assert set(json.loads((tmp_path / "runs" / "models.json").read_text())["models"]) == {"ResNet50-2-4-R",
-                                                                                            "ResNet50-2-4-D"}
+    models = json.loads((tmp_path / "runs" / "models.json").read_text())["models"]
+    assert set(models) == {"ResNet50-2-4-R", "ResNet50-2-4-D"}
+    lr = 3e-3 * (512 / 384) ** 0.5  # tiny.yaml's lr, by the square-root rule
+    assert all(m["batch_size"] == 512 and abs(m["peak_lr"] - lr) < 1e-12 for m in models.values())
+    assert r.stderr.count("5 steps of 512 at peak lr 0.00346 (grown from 384, lr by the sqrt rule)") == 2
     assert (tmp_path / "runs" / "learning_curves.png").stat().st_size > 20_000  # Fig. 6 of every model, one figure
     r = train(*args)
     assert r.returncode == 0 and r.stderr.count("finished, skipped") == 2 and "model 1/" not in r.stderr
@@ -236,6 +241,42 @@ def test_batchnorm_is_synchronized_where_a_rank_sees_few_samples(tiny_dataset, t
     cfg = load_train_config(config(tmp_path, schedule={"batch_size": batch}, trainer=trainer))
     run = prepare(cfg, "ResNet50-2-2-R", tiny_dataset[0], tmp_path / "runs", {"devices": 2, "accelerator": "cpu"})
     assert run["trainer"]["sync_batchnorm"] is synced and (batch // 2 < SYNC_BATCHNORM_BELOW) == (batch == 32)
+
+
+def test_global_batch_grows_with_the_processes_under_the_lr_rule(tiny_dataset, tmp_path):
+    """min_batch_per_rank: max(batch_size, it x W) on W processes, the peak lr by the rule, the same
+    epochs in fewer steps, validation and checkpoints at the same sample counts; off, nothing changes."""
+    from datagen.dataset.manifest import mark_verified
+    from train.config import load_train_config
+    from train.fit import prepare
+    off = load_train_config("paper")
+    assert off.on(64) == off.on(1) and off.on(64).batch_size == 384 and off.on(64).lr == off.lr
+    grow = load_train_config(config(tmp_path, schedule={"min_batch_per_rank": 48}))  # tiny: lr 3e-3, val 60, ckpt 30
+    assert [grow.on(w).batch_size for w in (1, 8, 9, 64)] == [384, 384, 432, 3072]
+    s = grow.on(64)
+    assert abs(s.lr - 3e-3 * 8 ** 0.5) < 1e-12 and (s.val_every_n_steps, s.ckpt_every_n_steps) == (8, 4)
+    linear = load_train_config(config(tmp_path, "lin.yaml", schedule={"min_batch_per_rank": 48, "max_steps": None},
+                                      optimizer={"lr_rule": "linear"}))
+    assert abs(linear.on(64).lr - 3e-3 * 8) < 1e-12
+    assert linear.steps("range", 3_840_000, 64) == 12_500 and linear.steps("range", 3_840_000, 1) == 100_000
+    # prepare on 2 processes: the grown batch decides steps, divisibility and BatchNorm
+    mark_verified(tiny_dataset[0])
+    cfg = load_train_config(config(tmp_path, "two.yaml", schedule={"min_batch_per_rank": 256, "max_steps": None}))
+    run = prepare(cfg, "ResNet50-2-2-R", tiny_dataset[0], tmp_path / "runs", {"devices": 2, "accelerator": "cpu"})
+    assert run["schedule"].batch_size == 512 and run["steps"] == round(10 * run["samples"] / 512)
+    assert run["trainer"]["sync_batchnorm"] is False
+
+
+@pytest.mark.parametrize("section, value, field", [
+    ("schedule", {"min_batch_per_rank": 0}, "schedule.min_batch_per_rank"),
+    ("schedule", {"min_batch_per_rank": 1.5}, "schedule.min_batch_per_rank"),
+    ("optimizer", {"lr_rule": "cubic"}, "optimizer.lr_rule")])
+def test_bad_batch_growth_is_refused_by_name(tmp_path, section, value, field):
+    from datagen.common.errors import ConfigError
+    from train.config import load_train_config
+    with pytest.raises(ConfigError) as e:
+        load_train_config(config(tmp_path, **{section: value}))
+    assert str(e.value).startswith(f"{field}:"), str(e.value)
 
 
 def test_weight_decay_spares_norms_and_biases():

@@ -4,14 +4,24 @@ Nothing here is per model: the nine models of Table 3 come from the dataset (its
 holds the config's model table), and the schedule is keyed by task (interval, range, depth).
 
     model:      {layers: [3, 4, 6, 3], width: 64, strides: [2, 1, 2, 2, 2]}    # train.resnet1d
-    schedule:   {batch_size: 384, epochs: {interval: 1.5, range: 10, depth: 2}, max_steps: null}
-    optimizer:  {lr: 1.0e-3, weight_decay: 1.0e-4, warmup_fraction: 0.02, min_lr_fraction: 0.01}
+    schedule:   {batch_size: 384, epochs: {interval: 1.5, range: 10, depth: 2}, max_steps: null,
+                 min_batch_per_rank: null}
+    optimizer:  {lr: 1.0e-3, weight_decay: 1.0e-4, warmup_fraction: 0.02, min_lr_fraction: 0.01, lr_rule: sqrt}
     loss:       {label_smoothing: 0.0}
     validation: {every_n_steps: 2000, batch_size: 1024}
     checkpoint: {every_n_steps: 1000}
     loader:     {workers: 6, buffer: 65536, open_shards: 16, errors: raise, seed: 0}
     augment:    {snr_db: null, spectrum: false}
     trainer:    {accelerator: auto, devices: auto, num_nodes: 1, strategy: auto, precision: auto}
+
+A growing batch (`schedule.min_batch_per_rank`, off by default: the paper's global batch is 384
+whatever the GPU count): on W processes the global batch is max(batch_size, min_batch_per_rank x W),
+so that each GPU keeps enough samples to be busy and BatchNorm statistics stay meaningful; the peak
+learning rate follows `optimizer.lr_rule` from batch_size's lr (sqrt: x (B / batch_size)^0.5, the
+square-root rule of adaptive optimizers, Malladi et al. 2022; linear: x B / batch_size, Goyal et al.
+2017's rule for SGD), and the schedule keeps its epochs (fewer, larger steps), its warm-up fraction,
+and its validation and checkpoint intervals in samples. Its accuracy cost on the mini grid is
+measured by configs/sweeps/mini-batch.yaml (docs/mini/README.md).
 
 `base:` names a config whose values this one overrides, key by key. Every value is checked on
 load; a bad one raises ConfigError naming its field (e.g. schedule.epochs.range).
@@ -31,6 +41,16 @@ from datagen.problem.labels import TASKS
 TRAIN_CONFIGS = CONFIG_DIR / "train"
 SECTIONS = ("model", "schedule", "optimizer", "loss", "validation", "checkpoint", "loader", "augment", "trainer")
 TRAINER_KEYS = ("accelerator", "devices", "num_nodes", "strategy", "precision")
+LR_RULES = {"sqrt": 0.5, "linear": 1.0}  # the peak lr goes as (global batch / batch_size) ** this
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """What a config's schedule is on a given number of processes (TrainConfig.on)."""
+    batch_size: int  # global
+    lr: float  # peak
+    val_every_n_steps: int
+    ckpt_every_n_steps: int
 
 
 @dataclass(frozen=True)
@@ -43,10 +63,12 @@ class TrainConfig:
     batch_size: int  # global, over every rank
     epochs: dict  # task -> epochs (of the model's manifest sample count)
     max_steps: int | None
+    min_batch_per_rank: int | None  # the global batch grows to this many samples per process
     lr: float
     weight_decay: float
     warmup_fraction: float
     min_lr_fraction: float
+    lr_rule: str
     label_smoothing: float
     val_every_n_steps: int
     val_batch_size: int
@@ -65,9 +87,23 @@ class TrainConfig:
         """sha256 of the checked settings (not of the file's text or path), 16 hex digits."""
         return hashlib.sha256(json.dumps(self.raw, sort_keys=True).encode()).hexdigest()[:16]
 
-    def steps(self, task: str, samples: int) -> int:
-        """Optimizer steps of a model's schedule: epochs x its samples / global batch, capped by max_steps."""
-        n = max(1, round(self.epochs[task] * samples / self.batch_size))
+    def on(self, world: int) -> Schedule:
+        """The schedule on `world` processes: the global batch (grown to min_batch_per_rank x world where
+        that is larger), the peak lr by lr_rule, and the validation and checkpoint intervals in steps of
+        that batch that keep them at the same sample counts."""
+        batch = self.batch_size if self.min_batch_per_rank is None else \
+            max(self.batch_size, self.min_batch_per_rank * world)
+        ratio = batch / self.batch_size
+
+        def every(n: int) -> int:
+            return max(1, round(n / ratio))
+        return Schedule(batch, self.lr * ratio ** LR_RULES[self.lr_rule], every(self.val_every_n_steps),
+                        every(self.ckpt_every_n_steps))
+
+    def steps(self, task: str, samples: int, world: int = 1) -> int:
+        """Optimizer steps of a model's schedule on `world` processes: epochs x its samples / global
+        batch, capped by max_steps."""
+        n = max(1, round(self.epochs[task] * samples / self.on(world).batch_size))
         return n if self.max_steps is None else min(n, self.max_steps)
 
     def architecture(self) -> dict:
@@ -81,9 +117,9 @@ def load_train_config(path) -> TrainConfig:
     check_keys("", raw, SECTIONS)
     sec = {name: raw[name] for name in SECTIONS}
     check_keys("model", sec["model"], ("layers", "width", "strides"))
-    check_keys("schedule", sec["schedule"], ("batch_size", "epochs"), ("max_steps",))
+    check_keys("schedule", sec["schedule"], ("batch_size", "epochs"), ("max_steps", "min_batch_per_rank"))
     check_keys("schedule.epochs", sec["schedule"]["epochs"], TASKS)
-    check_keys("optimizer", sec["optimizer"], ("lr", "weight_decay", "warmup_fraction", "min_lr_fraction"))
+    check_keys("optimizer", sec["optimizer"], ("lr", "weight_decay", "warmup_fraction", "min_lr_fraction"), ("lr_rule",))
     check_keys("loss", sec["loss"], ("label_smoothing",))
     check_keys("validation", sec["validation"], ("every_n_steps", "batch_size"))
     check_keys("checkpoint", sec["checkpoint"], ("every_n_steps",))
@@ -104,6 +140,9 @@ def load_train_config(path) -> TrainConfig:
             raise ConfigError("augment.snr_db", snr, "null, or [lo, hi] in dB")
         snr = (check_range("augment.snr_db[0]", snr[0], -30, 100, unit="dB"),
                check_range("augment.snr_db[1]", snr[1], snr[0], 100, unit="dB"))
+    lr_rule = o.get("lr_rule", "sqrt")
+    if lr_rule not in LR_RULES:
+        raise ConfigError("optimizer.lr_rule", lr_rule, f"one of {list(LR_RULES)}")
     if not isinstance(a["spectrum"], bool):
         raise ConfigError("augment.spectrum", a["spectrum"], "true or false")
     return TrainConfig(
@@ -111,10 +150,12 @@ def load_train_config(path) -> TrainConfig:
         batch_size=_int("schedule.batch_size", s["batch_size"], 1),
         epochs={t: check_range(f"schedule.epochs.{t}", s["epochs"][t], 0, None, lo_open=True) for t in TASKS},
         max_steps=None if s.get("max_steps") is None else _int("schedule.max_steps", s["max_steps"], 1),
+        min_batch_per_rank=None if s.get("min_batch_per_rank") is None else
+        _int("schedule.min_batch_per_rank", s["min_batch_per_rank"], 1),
         lr=check_range("optimizer.lr", o["lr"], 0, 10, lo_open=True),
         weight_decay=check_range("optimizer.weight_decay", o["weight_decay"], 0, 1),
         warmup_fraction=check_range("optimizer.warmup_fraction", o["warmup_fraction"], 0, 0.5),
-        min_lr_fraction=check_range("optimizer.min_lr_fraction", o["min_lr_fraction"], 0, 1),
+        min_lr_fraction=check_range("optimizer.min_lr_fraction", o["min_lr_fraction"], 0, 1), lr_rule=lr_rule,
         label_smoothing=check_range("loss.label_smoothing", sec["loss"]["label_smoothing"], 0, 1, hi_open=True),
         val_every_n_steps=_int("validation.every_n_steps", v["every_n_steps"], 1),
         val_batch_size=_int("validation.batch_size", v["batch_size"], 1),

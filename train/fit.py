@@ -130,13 +130,15 @@ def prepare(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None
         raise ConfigError("--data", data, "a dataset with its validation set (eval/validation.tar)")
     settings = trainer_settings(cfg, trainer, ray)
     world = settings["devices"] * settings["num_nodes"]
-    if cfg.batch_size % world:
+    schedule = cfg.on(world)
+    if schedule.batch_size % world:
         raise ConfigError("schedule.batch_size", cfg.batch_size, f"a multiple of the {world} processes "
                                                                   f"(devices x num_nodes)")
     if "sync_batchnorm" not in settings:  # BatchNorm over a few samples a rank is noise: pool them
-        settings["sync_batchnorm"] = world > 1 and cfg.batch_size // world < SYNC_BATCHNORM_BELOW
+        settings["sync_batchnorm"] = world > 1 and schedule.batch_size // world < SYNC_BATCHNORM_BELOW
     samples = ds.samples_of(spec.name)
-    steps = cfg.steps(spec.task, samples) if max_steps is None else min(cfg.steps(spec.task, samples), max_steps)
+    steps = cfg.steps(spec.task, samples, world)
+    steps = steps if max_steps is None else min(steps, max_steps)
     run_dir = Path(out) / spec.name
     # the world size and the loader workers decide every epoch's plan: a resume on another refuses
     identity = {"model": spec.name, "config_hash": cfg.hash, "dataset_id": dataset_id(data), "steps": steps,
@@ -149,7 +151,7 @@ def prepare(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None
                                                      f"(it holds a run with another {', '.join(diff)}: "
                                                      f"{', '.join(f'{k} {old.get(k)}' for k in diff)})")
     return {"cfg": cfg, "ds": ds, "spec": spec, "trainer": settings, "samples": samples, "steps": steps,
-            "run_dir": run_dir, "identity": identity, "world": world}
+            "run_dir": run_dir, "identity": identity, "world": world, "schedule": schedule}
 
 
 LOGS = "logs"  # OUT/<model>/logs/metrics.csv: this attempt's CSV log; metrics-attempt<N>.csv: earlier ones
@@ -290,21 +292,21 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     on_gpu = run["trainer"]["accelerator"] == "gpu"
     if on_gpu:
         torch.backends.cudnn.benchmark = True  # fixed shapes (batch, 101): cuDNN's fastest kernels, picked once
-    cfg, spec, run_dir, steps = run["cfg"], run["spec"], run["run_dir"], run["steps"]
+    cfg, spec, run_dir, steps, sched = run["cfg"], run["spec"], run["run_dir"], run["steps"], run["schedule"]
     torch.manual_seed(init_seed(cfg.seed, spec.name))  # the same initial weights on every rank and every run
-    data = ShardDataModule(run["ds"].root, spec.name, cfg.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
+    data = ShardDataModule(run["ds"].root, spec.name, sched.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
                            cfg.errors, cfg.seed, Augment(cfg.snr_db, cfg.spectrum), cfg.val_batch_size)
-    module = Classifier(spec.to_dict(), cfg.architecture(), cfg.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
+    module = Classifier(spec.to_dict(), cfg.architecture(), sched.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
                         cfg.min_lr_fraction, fused=on_gpu, label_smoothing=cfg.label_smoothing)
     if on_gpu:
         # compiles forward in place: the parameters and the checkpoint's keys stay the network's own
         module.net.compile()
     best = ModelCheckpoint(dirpath=run_dir, filename="best", monitor="val_loss", mode="min", save_top_k=1,
                            auto_insert_metric_name=False, enable_version_counter=False)
-    last = LastCheckpoint(run_dir / "last.ckpt", cfg.ckpt_every_n_steps, cfg.val_every_n_steps, steps)
+    last = LastCheckpoint(run_dir / "last.ckpt", sched.ckpt_every_n_steps, sched.val_every_n_steps, steps)
     callbacks = [best, last, FinalValidation(steps), LearningRateMonitor(logging_interval="step"),
                  ThroughputMonitor(batch_size_fn=lambda batch: batch[0].size(0))]
-    add_progress(callbacks, spec.name, steps, cfg.batch_size)
+    add_progress(callbacks, spec.name, steps, sched.batch_size)
     if audit:
         add_audit(callbacks, audit)
     t = run["trainer"]
@@ -312,7 +314,7 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
              "strategy": t["strategy"], **(launch or {})}
     lightning_flags = {k: v for k, v in t.items() if k not in TRAINER_KEYS}  # sync_batchnorm and the like
     trainer = L.Trainer(
-        **where, **lightning_flags, precision=t["precision"], max_steps=steps, max_epochs=-1, val_check_interval=min(cfg.val_every_n_steps, steps),
+        **where, **lightning_flags, precision=t["precision"], max_steps=steps, max_epochs=-1, val_check_interval=min(sched.val_every_n_steps, steps),
         check_val_every_n_epoch=None, reload_dataloaders_every_n_epochs=1, num_sanity_val_steps=0,
         callbacks=callbacks, enable_progress_bar=False, enable_model_summary=False, log_every_n_steps=10,
         logger=[CSVLogger(run_dir, name="", version=LOGS), TensorBoardLogger(run_dir, name="", version="tb")],
@@ -322,8 +324,9 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
         trainer = prepare_trainer(trainer)
     if trainer.global_rank == 0:
         sync = ", synchronized BatchNorm" if t.get("sync_batchnorm") else ""
-        print(f"fit {spec.name}: {steps} steps on {t['accelerator']} x {trainer.world_size}, precision {t['precision']}"
-              f"{sync}", file=sys.stderr, flush=True)
+        grown = f" (grown from {cfg.batch_size}, lr by the {cfg.lr_rule} rule)" if sched.batch_size != cfg.batch_size else ""
+        print(f"fit {spec.name}: {steps} steps of {sched.batch_size} at peak lr {sched.lr:.3g}{grown} on "
+              f"{t['accelerator']} x {trainer.world_size}, precision {t['precision']}{sync}", file=sys.stderr, flush=True)
         run_dir.mkdir(parents=True, exist_ok=True)
         write_json(run_dir / "run.json", run["identity"])
         keep_attempt_log(run_dir)
@@ -333,7 +336,7 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
         return None
     entry = bundle_entry(run, Path(best.best_model_path), trainer.global_step)
     write_entry(run_dir.parent, entry)
-    plot_losses(run_dir, spec.name, run["samples"] / cfg.batch_size)
+    plot_losses(run_dir, spec.name, run["samples"] / sched.batch_size)
     print(f"fit {spec.name}: done, {trainer.global_step} steps, best val_loss {entry['best']['val_loss']:.4f} "
           f"at step {entry['best']['step']}; bundle {run_dir.parent / 'models.json'}", file=sys.stderr, flush=True)
     return entry
@@ -356,7 +359,8 @@ def bundle_entry(run: dict, best: Path, step: int) -> dict:
         "architecture": cfg.architecture(),
         "parameters": sum(p.numel() for p in resnet1d(spec.n_classes, **cfg.architecture()).parameters()),
         "checkpoint": f"{spec.name}/best.ckpt", "best": {"val_loss": float(score), "step": best_step},
-        "steps": step, "samples_per_epoch": run["samples"], "dataset_id": run["identity"]["dataset_id"],
+        "steps": step, "batch_size": run["schedule"].batch_size, "peak_lr": run["schedule"].lr,
+        "samples_per_epoch": run["samples"], "dataset_id": run["identity"]["dataset_id"],
         "engine": ds.info["engine"]["id"], "config_hash": cfg.hash, "config": str(cfg.path),
         "precision": run["trainer"]["precision"],
     }

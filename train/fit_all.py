@@ -52,7 +52,8 @@ def fit_all(cfg: TrainConfig, data, out, models: list[str] | None = None, traine
             return r.returncode
     from train.plots import plot_learning_curves
     bundle = read_bundle(out)
-    done = [(n, bundle[n]["samples_per_epoch"] / cfg.batch_size) for n in names if n in bundle]
+    # an entry written before the growing batch trained at the config's batch_size
+    done = [(n, bundle[n]["samples_per_epoch"] / bundle[n].get("batch_size", cfg.batch_size)) for n in names if n in bundle]
     figure = plot_learning_curves(out, done) if done else None
     print(f"all: {len(models or names)} models in {out}/models.json; learning curves: {figure}", file=sys.stderr)
     return 0

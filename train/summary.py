@@ -53,8 +53,11 @@ def summary(cfg: TrainConfig, data=None, grid: str = "paper") -> str:
         plan = make_plan(load_config(grid))
         models, source = list(plan.config.models), f"the plan of {plan.config.path}"
         samples = {m.name: plan.samples(m) for m in models}.get
+    grows = "" if cfg.min_batch_per_rank is None else \
+        f" (on W processes max({cfg.batch_size}, {cfg.min_batch_per_rank} x W), peak lr by the {cfg.lr_rule} rule; " \
+        f"steps below are for one process)"
     lines = [f"config {cfg.path} ({cfg.hash}): ResNet1D layers {list(cfg.layers)} width {cfg.width} strides "
-             f"{list(cfg.strides)}; global batch {cfg.batch_size}; samples from {source}",
+             f"{list(cfg.strides)}; global batch {cfg.batch_size}{grows}; samples from {source}",
              f"{'model':<16} {'task':<9} {'interval km':<12} {'classes':>7} {'parameters':>12} {'epochs':>6} "
              f"{'samples/epoch':>15} {'steps':>11}"]
     total = 0
