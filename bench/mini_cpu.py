@@ -10,7 +10,8 @@ bf16), torch at 2 threads: eager, and torch.compile (inductor) of the same model
 compile; the arms alternate step by step so drift hits both; samples/s = batch / median step.
 The loader's share: samples/s of `python -m train fit` of the mini's ResNet50-2-2-R on --data for
 --fit-steps steps (Lightning, the loader in its one worker process, validation off) against the
-eager step alone: share = 1 - fit rate / step rate.
+eager step alone: share = 1 - fit rate / step rate; and the same fit with `loader.features: device`
+(Eqs. 2-4 in the training process instead of the loader worker).
 """
 from __future__ import annotations
 
@@ -44,11 +45,12 @@ def step(model, opt, x, t, bf16: bool):
     return time.perf_counter() - t0
 
 
-def fit_rate(data: str, steps: int) -> float:
-    """samples/s of a real fit's last progress line."""
+def fit_rate(data: str, steps: int, features: str = "loader") -> float:
+    """samples/s of a real fit's last progress line; features: where Eqs. 2-4 are computed (loader.features)."""
     with tempfile.TemporaryDirectory() as tmp:
         cfg = Path(tmp) / "fit.yaml"
-        cfg.write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nvalidation: {{every_n_steps: 100000}}\n")
+        cfg.write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nvalidation: {{every_n_steps: 100000}}\n"
+                       f"loader: {{features: {features}}}\n")
         r = subprocess.run([sys.executable, "-m", "train", "fit", "--config", str(cfg), "--model", "ResNet50-2-2-R",
                             "--data", data, "--out", str(Path(tmp) / "runs"), "--max-steps", str(steps)],
                            cwd=ROOT, capture_output=True, text=True)
@@ -91,6 +93,8 @@ def main(argv=None) -> int:
     out["compile_speedup"] = round(out["compiled"]["samples_per_s"] / out["eager"]["samples_per_s"], 2)
     out["fit_samples_per_s"] = round(fit_rate(args.data, args.fit_steps))
     out["loader_share"] = round(1 - out["fit_samples_per_s"] / out["eager"]["samples_per_s"], 2)
+    # Eqs. 2-4 moved from the loader worker to the training process (here the CPU is that "device")
+    out["fit_samples_per_s_features_on_device"] = round(fit_rate(args.data, args.fit_steps, "device"))
     print(json.dumps(out, indent=1))
     path = ROOT / "bench" / "results" / "train.json"
     result = json.loads(path.read_text()) if path.is_file() else {}

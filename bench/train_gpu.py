@@ -6,7 +6,8 @@ nothing. Needs no git.
 **The fit path** (first, half the budget): the mini grid generated through a local Ray into a
 temporary dataset (or --data), verified, then `python -m train fit` of ResNet50-1 with the paper's
 network and batch (configs/train/paper.yaml: 6 loader workers a rank, precision auto) for
---fit-steps steps, on one GPU and, where there are more, on all of them (DDP). Throughput is what
+--fit-steps steps, on one GPU (with the features computed in the loader workers, then on the GPU:
+`loader.features: device`) and, where there are more, on all of them (DDP). Throughput is what
 training itself logs (Lightning's ThroughputMonitor in the run's CSV: samples and seconds), over the
 second half of the steps, so start-up, compile and the loader's warm-up are left out: samples/s per
 GPU and in all. This is the number that sizes the paper-scale schedule.
@@ -117,13 +118,14 @@ def run_config(batch, compiled, args, device, deadline) -> dict:
     }
 
 
-def fit_config(path: Path, steps: int, tiny: bool) -> Path:
+def fit_config(path: Path, steps: int, tiny: bool, features: str = "loader") -> Path:
     """A training config: the paper's (or, for a smoke test, the tiny one) capped at `steps`, validated
-    only at its last step and checkpointed only there."""
+    only at its last step and checkpointed only there; features: where Eqs. 2-4 are computed."""
     import yaml
     base = ROOT / "configs" / "train" / ("tiny.yaml" if tiny else "paper.yaml")
     path.write_text(yaml.safe_dump({"base": str(base), "schedule": {"max_steps": steps},
-                                    "validation": {"every_n_steps": steps}, "checkpoint": {"every_n_steps": steps}}))
+                                    "validation": {"every_n_steps": steps}, "checkpoint": {"every_n_steps": steps},
+                                    "loader": {"features": features}}))
     return path
 
 
@@ -141,8 +143,9 @@ def throughput(run_dir: Path) -> dict:
             "measured_steps": [half[0], last[0]]}
 
 
-def fit_path(args, device, devices: list[int], deadline: float, tmp: Path) -> list[dict]:
-    """The `train fit` path on each device count in `devices`, within `deadline` (perf_counter s)."""
+def fit_path(args, device, runs: list[tuple[int, str]], deadline: float, tmp: Path) -> list[dict]:
+    """The `train fit` path for each (device count, where the features are computed) of `runs`,
+    within `deadline` (perf_counter s)."""
     import subprocess
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     data = args.data
@@ -154,15 +157,15 @@ def fit_path(args, device, devices: list[int], deadline: float, tmp: Path) -> li
             subprocess.run([sys.executable, "-m", "datagen", *cmd], cwd=ROOT, env=env, check=True,
                            timeout=max(10, deadline - time.perf_counter()))
         print(f"fit path: {grid} dataset generated and verified in {time.perf_counter() - t0:.0f} s", flush=True)
-    cfg = fit_config(tmp / "fit.yaml", args.fit_steps, args.tiny)
     out = []
-    for i, n in enumerate(devices):
-        share = (deadline - time.perf_counter()) / (len(devices) - i)
-        run = tmp / f"runs-{n}"
+    for i, (n, features) in enumerate(runs):
+        share = (deadline - time.perf_counter()) / (len(runs) - i)
+        cfg = fit_config(tmp / f"fit-{features}.yaml", args.fit_steps, args.tiny, features)
+        run = tmp / f"runs-{n}-{features}"
         cmd = [sys.executable, "-m", "train", "fit", "--config", str(cfg), "--model", "ResNet50-1", "--data", str(data),
                "--out", str(run), "--trainer.accelerator", "gpu" if device.type == "cuda" else "cpu",
                "--trainer.devices", str(n)]
-        entry = {"devices": n, "steps": args.fit_steps}
+        entry = {"devices": n, "features": features, "steps": args.fit_steps}
         t0 = time.perf_counter()
         try:
             r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=max(10, share))
@@ -173,7 +176,7 @@ def fit_path(args, device, devices: list[int], deadline: float, tmp: Path) -> li
         except (RuntimeError, subprocess.TimeoutExpired) as e:
             entry["error"] = f"{type(e).__name__}: {e}"[:2000]
         entry["wall_s"] = round(time.perf_counter() - t0, 1)
-        print(f"fit path on {n} device(s): " + (f"{entry['samples_per_s']:,} samples/s "
+        print(f"fit path on {n} device(s), features in the {features}: " + (f"{entry['samples_per_s']:,} samples/s "
               f"({entry['per_device_samples_per_s']:,} per device)" if "samples_per_s" in entry else entry["error"][:300]),
               flush=True)
         out.append(entry)
@@ -240,7 +243,7 @@ def main(argv=None) -> int:
         import tempfile
         gpus = torch.cuda.device_count() if device.type == "cuda" else 1
         with tempfile.TemporaryDirectory(prefix="train-gpu-") as tmp:
-            result["fit_path"] = fit_path(args, device, sorted({1, gpus}), t_start + args.budget_s / 2, Path(tmp))
+            result["fit_path"] = fit_path(args, device, list(dict.fromkeys([(1, "loader"), (1, "device"), (gpus, "loader")])), t_start + args.budget_s / 2, Path(tmp))
     lock = threading.Lock()
     running = {}
 

@@ -37,5 +37,6 @@ def test_the_fit_path_runs_train_fit_on_real_shards(tmp_path):
                         "--max-windows", "1", "--no-compile"], cwd=ROOT, capture_output=True, text=True, timeout=300,
                        env=ray_env(tmp_path / "home", RAY_AUTH_MODE="disabled"))
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    (fit,) = json.loads((tmp_path / "r.json").read_text())["fit_path"]
-    assert fit["devices"] == 1 and fit["samples_per_s"] > 0 and fit["measured_steps"][1] == 29
+    fits = json.loads((tmp_path / "r.json").read_text())["fit_path"]
+    assert [(f["devices"], f["features"]) for f in fits] == [(1, "loader"), (1, "device")]  # the features on the device too
+    assert all(f["samples_per_s"] > 0 and f["measured_steps"][1] == 29 for f in fits)

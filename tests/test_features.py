@@ -154,3 +154,23 @@ def test_piecewise_alone_spreads_nan_to_the_whole_sample(q):
     x[1, 45] = np.nan
     out = piecewise(x)
     assert np.isnan(out[1]).all() and np.isfinite(out[[0, 2]]).all()
+
+
+@pytest.mark.parametrize("n_freqs, n_f", [(101, 20), (101, 7), (12, 20)])
+def test_features_on_a_tensor_equal_the_loaders_bit_for_bit(q, n_freqs, n_f):
+    """training's loader.features: device computes these on the GPU: the same numbers as the loader's,
+    degenerate and non-finite rows included, from the float16 magnitudes the loader ships."""
+    import torch
+
+    from datagen.problem.features import features_tensor
+    x = q[:, :n_freqs].copy()
+    x[1] = 3.0  # constant: zeros
+    x[2, : n_freqs // 2] = x[2].min()  # segments at the global minimum: 0/0 in Eq. 4 gives 0
+    x[3, 4] = np.nan
+    x = x.astype(np.float16)
+    with np.errstate(invalid="ignore"):
+        ref = features(x, n_f)
+    got = features_tensor(torch.from_numpy(x), n_f)
+    assert got.dtype == torch.float32
+    np.testing.assert_array_equal(got.numpy(), ref)  # NaN where NaN, equal elsewhere
+    assert np.isnan(ref[3]).all() and not np.isnan(ref[:3]).any()

@@ -84,12 +84,15 @@ def test_killed_run_resumes_with_the_rest_of_its_epoch(tiny_dataset, tmp_path):
     """2 ranks x 2 loader workers, noise augmentation on: SIGKILL after the first checkpoint; the same
     command resumes at its step, with its optimizer and schedule, and every rank trains on exactly the
     batches, noise included, that an uninterrupted run trained on after it. The loss history keeps
-    both attempts."""
+    both attempts. The killed run computes its features on the device (loader.features: device), the
+    uninterrupted one in the loader: the same numbers either way."""
     data = tiny_dataset[0]
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     # a checkpoint at step 16 (or 32): the killed attempt has logged rows (every 10 steps) before it
-    cfg = config(tmp_path, checkpoint={"every_n_steps": 16}, validation={"every_n_steps": 12},
-                 loader={"workers": 2}, augment={"snr_db": [5, 15], "spectrum": True})
+    sections = dict(checkpoint={"every_n_steps": 16}, validation={"every_n_steps": 12},
+                    augment={"snr_db": [5, 15], "spectrum": True})
+    cfg = config(tmp_path, loader={"workers": 2}, **sections)
+    on_device = config(tmp_path, "device.yaml", loader={"workers": 2, "features": "device"}, **sections)
     model, steps = "ResNet50-2-2-R", 36  # one epoch of this model is 88 steps: the kill lands mid-epoch
     ddp = ["--trainer.devices", "2", "--trainer.accelerator", "cpu"]
     whole = train("fit", "--config", cfg, "--model", model, "--data", data, "--out", tmp_path / "whole",
@@ -97,7 +100,7 @@ def test_killed_run_resumes_with_the_rest_of_its_epoch(tiny_dataset, tmp_path):
     assert whole.returncode == 0, whole.stderr[-3000:]
 
     out, audit = tmp_path / "killed", tmp_path / "audit-killed"
-    cmd = [sys.executable, "-m", "train", "fit", "--config", str(cfg), "--model", model, "--data", str(data),
+    cmd = [sys.executable, "-m", "train", "fit", "--config", str(on_device), "--model", model, "--data", str(data),
            "--out", str(out), "--max-steps", str(steps), "--audit", str(audit), *ddp]
     victim = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True)

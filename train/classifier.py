@@ -17,6 +17,7 @@ import lightning as L
 import torch
 from torch import nn
 
+from datagen.problem.features import features_tensor
 from datagen.problem.labels import ModelSpec
 from train.resnet1d import resnet1d
 
@@ -31,7 +32,8 @@ def warmup_cosine(step: int, total: int, warmup: int, floor: float) -> float:
 
 class Classifier(L.LightningModule):
     def __init__(self, spec: dict, architecture: dict, lr: float, weight_decay: float, total_steps: int,
-                 warmup_fraction: float, min_lr_fraction: float, fused: bool = False, label_smoothing: float = 0.0):
+                 warmup_fraction: float, min_lr_fraction: float, fused: bool = False, label_smoothing: float = 0.0,
+                 features_on_device: bool = False):
         super().__init__()
         self.save_hyperparameters()  # a checkpoint alone rebuilds the model
         self.spec = ModelSpec.from_dict(spec)
@@ -47,6 +49,14 @@ class Classifier(L.LightningModule):
 
     def forward(self, x):
         return self.net(x)
+
+    def on_after_batch_transfer(self, batch, dataloader_idx):
+        # training batches come as magnitudes when features are computed here (train.data); the
+        # validation set comes as features
+        if self.hparams.get("features_on_device") and self.trainer.training:
+            x, y, ids = batch
+            return features_tensor(x), y, ids
+        return batch
 
     def training_step(self, batch, batch_idx):
         x, y, _ = batch

@@ -10,7 +10,7 @@ holds the config's model table), and the schedule is keyed by task (interval, ra
     loss:       {label_smoothing: 0.0}
     validation: {every_n_steps: 2000, batch_size: 1024}
     checkpoint: {every_n_steps: 1000}
-    loader:     {workers: 6, buffer: 65536, open_shards: 16, errors: raise, seed: 0}
+    loader:     {workers: 6, buffer: 65536, open_shards: 16, errors: raise, seed: 0, features: loader}
     augment:    {snr_db: null, spectrum: false}
     trainer:    {accelerator: auto, devices: auto, num_nodes: 1, strategy: auto, precision: auto}
 
@@ -41,6 +41,7 @@ from datagen.problem.labels import TASKS
 TRAIN_CONFIGS = CONFIG_DIR / "train"
 SECTIONS = ("model", "schedule", "optimizer", "loss", "validation", "checkpoint", "loader", "augment", "trainer")
 TRAINER_KEYS = ("accelerator", "devices", "num_nodes", "strategy", "precision")
+FEATURES_ON = ("loader", "device")  # where Eqs. 2-4 are computed: the loader workers, or the model's device
 LR_RULES = {"sqrt": 0.5, "linear": 1.0}  # the peak lr goes as (global batch / batch_size) ** this
 
 
@@ -78,6 +79,7 @@ class TrainConfig:
     open_shards: int
     errors: str
     seed: int
+    features_on: str
     snr_db: tuple[float, float] | None
     spectrum: bool
     trainer: dict
@@ -123,7 +125,7 @@ def load_train_config(path) -> TrainConfig:
     check_keys("loss", sec["loss"], ("label_smoothing",))
     check_keys("validation", sec["validation"], ("every_n_steps", "batch_size"))
     check_keys("checkpoint", sec["checkpoint"], ("every_n_steps",))
-    check_keys("loader", sec["loader"], ("workers", "buffer", "open_shards", "errors", "seed"))
+    check_keys("loader", sec["loader"], ("workers", "buffer", "open_shards", "errors", "seed"), ("features",))
     check_keys("augment", sec["augment"], ("snr_db", "spectrum"))
     check_keys("trainer", sec["trainer"], TRAINER_KEYS, others=True)  # more: Lightning flags, checked by train.fit
 
@@ -132,6 +134,8 @@ def load_train_config(path) -> TrainConfig:
     strides = _ints("model.strides", m["strides"], 1)
     if len(strides) != len(layers) + 1:
         raise ConfigError("model.strides", m["strides"], f"{len(layers) + 1} values (conv1 and one per stage)")
+    if ld.get("features", "loader") not in FEATURES_ON:
+        raise ConfigError("loader.features", ld["features"], f"one of {list(FEATURES_ON)}")
     if ld["errors"] not in ERRORS:
         raise ConfigError("loader.errors", ld["errors"], f"one of {list(ERRORS)}")
     snr = a["snr_db"]
@@ -162,7 +166,7 @@ def load_train_config(path) -> TrainConfig:
         ckpt_every_n_steps=_int("checkpoint.every_n_steps", sec["checkpoint"]["every_n_steps"], 1),
         workers=_int("loader.workers", ld["workers"], 0), buffer=_int("loader.buffer", ld["buffer"], 1),
         open_shards=_int("loader.open_shards", ld["open_shards"], 1), errors=ld["errors"],
-        seed=_int("loader.seed", ld["seed"], 0), snr_db=snr, spectrum=a["spectrum"], trainer=dict(sec["trainer"]))
+        seed=_int("loader.seed", ld["seed"], 0), features_on=ld.get("features", "loader"), snr_db=snr, spectrum=a["spectrum"], trainer=dict(sec["trainer"]))
 
 
 def _int(field: str, v, lo: int) -> int:

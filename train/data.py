@@ -8,6 +8,10 @@ steps are known in advance, so a resumed run continues the epoch it was in, at t
 (`skip`), with exactly the batches an uninterrupted run would have had. The Trainer rebuilds the
 loader every epoch (reload_dataloaders_every_n_epochs=1) so that each epoch gets its own plan.
 
+Features: computed by the loader workers (Stream), or, with features_on_device (`loader.features:
+device`), by the model on its device from the magnitudes the workers ship (train.classifier), for
+when the workers are the bound: the same values either way (datagen.problem.features.features_tensor).
+
 Validation: eval/validation.tar (the Table 2 validation environment at every position), the samples
 inside the model's interval (datagen.dataset.dataset.validation_arrays), as in-memory tensors
 (features, class, true value in m).
@@ -29,9 +33,10 @@ class RankStream(IterableDataset):
     Picklable (it holds paths and plain data only)."""
 
     def __init__(self, root: str, plan: EpochPlan, rank: int, done: int, buffer: int, open_shards: int,
-                 augment: Augment, errors: str):
+                 augment: Augment, errors: str, compute_features: bool = True):
         self.root, self.plan, self.rank, self.done = root, plan, rank, done
         self.buffer, self.open_shards, self.augment, self.errors = buffer, open_shards, augment, errors
+        self.compute_features = compute_features
 
     def __len__(self) -> int:
         # the whole epoch: Lightning counts a resumed epoch's batches on from the `done` it restored
@@ -45,7 +50,7 @@ class RankStream(IterableDataset):
         slot_worker = (first + worker) % max(1, self.plan.workers)
         stream = Stream(self.root, self.plan, self.plan.slot(self.rank, slot_worker), buffer=self.buffer,
                         open_shards=self.open_shards, augment=self.augment, errors=self.errors,
-                        skip=done[slot_worker])
+                        skip=done[slot_worker], compute_features=self.compute_features)
         for b in stream:
             yield torch.from_numpy(b.features), torch.from_numpy(b.label), torch.from_numpy(sample_ids(b))
 
@@ -59,8 +64,9 @@ def sample_ids(b) -> np.ndarray:
 class ShardDataModule(L.LightningDataModule):
     def __init__(self, root: str, model: str, batch_size: int, workers: int = 0, buffer: int = 65536,
                  open_shards: int = 16, errors: str = "raise", seed: int = 0, augment: Augment = Augment(),
-                 val_batch_size: int = 1024):
+                 val_batch_size: int = 1024, features_on_device: bool = False):
         super().__init__()
+        self.features_on_device = features_on_device
         self.root, self.model, self.batch_size, self.workers = str(root), model, batch_size, workers
         self.buffer, self.open_shards, self.errors, self.seed = buffer, open_shards, errors, seed
         self.augment, self.val_batch_size = augment, val_batch_size
@@ -87,7 +93,7 @@ class ShardDataModule(L.LightningDataModule):
         world, rank = self.trainer.world_size, self.trainer.global_rank
         epoch, done = self.position(self.trainer.global_step, world)
         data = RankStream(self.root, self.plan(epoch, world), rank, done, self.buffer, self.open_shards,
-                          self.augment, self.errors)
+                          self.augment, self.errors, compute_features=not self.features_on_device)
         return DataLoader(data, batch_size=None, num_workers=self.workers, pin_memory=torch.cuda.is_available(),
                           prefetch_factor=4 if self.workers else None)
 

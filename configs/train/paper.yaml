@@ -36,6 +36,7 @@ loader:                         # datagen.stream
   open_shards: 16               # shards each worker reads at once
   errors: raise                 # a bad shard stops training (or: skip, counted and logged)
   seed: 0
+  features: loader              # Eqs. 2-4 in the loader workers, or `device`: on the GPU, when the workers are the bound
 
 augment:                        # off: the paper trained on noiseless replicas
   snr_db: null                  # [lo, hi] dB: Eq. 13 noise at a per-sample SNR drawn in it

@@ -28,7 +28,9 @@ The stages, in order (each small, each tested):
    batch takes random samples out of it and their places are refilled from the stream.
 5. **Observe** (optional augmentation, `Augment`): a random source spectrum and/or circular noise at
    a per-sample SNR (datagen.problem.observation), on the stored magnitudes.
-6. **Features and labels**: Eqs. 2-4 (datagen.problem.features) and the model's classes (datagen.problem.labels).
+6. **Features and labels**: Eqs. 2-4 (datagen.problem.features) and the model's classes
+   (datagen.problem.labels); with `compute_features` off the magnitudes go out as they are (float16
+   where nothing augmented them) and training computes Eqs. 2-4 on its device.
 
 Mixing, stated and tested (tests/test_stream.py): over an epoch, each batch's class frequencies lie
 within a few points (total variation) of the epoch's, and each batch holds samples of many
@@ -55,7 +57,7 @@ from datagen.problem.observation import noisy_magnitudes, random_spectra
 
 class Batch(NamedTuple):
     """One batch of a model's training stream."""
-    features: np.ndarray  # (B, F)
+    features: np.ndarray  # (B, F): Eqs. 2-4, or the magnitudes they are made of (Stream.compute_features off)
     range_m: np.ndarray
     depth_m: np.ndarray
     env: np.ndarray
@@ -303,6 +305,7 @@ class Stream:
     errors: str = "raise"
     skip: int = 0  # batches of this slot already consumed (resume)
     n_f: int = N_F
+    compute_features: bool = True  # off: yield the (observed) magnitudes, for Eqs. 2-4 on the GPU (train.data)
 
     def __iter__(self) -> Iterator[Batch]:
         ds = Dataset(self.root, errors=self.errors)
@@ -320,7 +323,8 @@ class Stream:
                 # each batch's own generator: a resumed slot draws the noise an uninterrupted one drew
                 q = self.augment(mag, ds.freqs_hz, np.random.default_rng([self.plan.seed, self.plan.epoch, self.slot, 1, i]))
             r, z, env = meta[:, 0].astype(np.float64), meta[:, 1].astype(np.float64), meta[:, 2].astype(np.int64)
-            yield Batch(features(q, self.n_f), r, z, env, label(spec, r, z))
+            x = features(q, self.n_f) if self.compute_features else q
+            yield Batch(x, r, z, env, label(spec, r, z))
 
     def _records(self, ds, spec, rng):
         """The slot's samples, record by record. Under errors="skip" a skipped shard leaves the slot

@@ -53,6 +53,24 @@ def features(x, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
     return _normalize(x, n_f, subtract_min=True, dtype=dtype)
 
 
+def features_tensor(x, n_f: int = N_F):
+    """Eqs. 2-4 of a torch tensor (frequency last) where it is, on a GPU say: training's
+    `loader.features: device`, for when the loader rather than the step is the bound. The same
+    arithmetic as `features` in float32 (Eq. 2, the minimum subtracted, each segment divided by its
+    maximum after that, a zero maximum giving 0, NaN spreading over its sample), so its values equal
+    `features`' bit for bit (tests/test_features.py)."""
+    import torch
+    n_freqs = _n_freqs(x)
+    starts = segments(n_freqs, n_f).tolist()
+    ends = [*starts[1:], n_freqs]
+    q = x.abs().float()  # Eq. 2; float16 -> float32 is exact
+    q = q - q.amin(-1, keepdim=True)  # amin propagates NaN: a NaN anywhere makes the sample NaN
+    peak = torch.stack([q[..., a:b].amax(-1) for a, b in zip(starts, ends)], -1)
+    peak = torch.where(peak <= 0, torch.inf, peak)  # x / inf = 0 where a segment is all zeros
+    lengths = torch.tensor([b - a for a, b in zip(starts, ends)], device=q.device)
+    return q / torch.repeat_interleave(peak, lengths, dim=-1)
+
+
 def minmax(q, dtype=np.float32) -> np.ndarray:
     """Eq. 3: (q - min q) / max(q - min q) over the last axis; a constant vector gives 0."""
     return _normalize(q, None, subtract_min=True, dtype=dtype)
