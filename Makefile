@@ -46,10 +46,12 @@ run: install
 
 # The mini reproduction: 2,880 Table 2 environments, smaller ResNets, about one CPU-hour here.
 mini: install
-	$(PYTHON) -m oceanloc run --grid mini --train-config mini --out $(OUT)/mini
+	$(PYTHON) -m oceanloc run --grid mini --train-config mini --out $(OUT)/mini --suite-samples 512
 
+# Both cores: most tests wait on one process at a time (a fit, a Ray job), so two workers share
+# the tests (the tiny dataset and bundle built once for both: tests/conftest.py `shared`).
 test: install-test
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n 2 --dist load
 
 bench: install-test
 	$(PYTHON) bench/replicas.py

@@ -16,7 +16,8 @@ which would kill every Ray process of the user (ray_local included): it may run 
 the other tests.
 
 tiny_dataset: configs/tiny.yaml generated once through ray_local (with its evaluation sets); tests
-that damage it work on a copy (`copy_dataset`).
+that damage it work on a copy (`copy_dataset`). It and tiny_bundle are built once for the whole run
+(`shared`), whichever xdist worker (`make test` runs two) asks first; the other reuses them.
 """
 import hashlib
 import io
@@ -55,25 +56,48 @@ def ray_local():
     ray.shutdown()
 
 
+def shared(tmp_path_factory, name: str, build) -> Path:
+    """A folder built once for the whole test run: by the first xdist worker that asks for it (under a
+    lock, in the temp folder the run's workers share), reused by the others; `build(folder)` fills it."""
+    from filelock import FileLock
+    base = tmp_path_factory.getbasetemp()
+    folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / f"shared-{name}"
+    with FileLock(f"{folder}.lock"):
+        if not (folder / ".built").is_file():
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir(parents=True)
+            build(folder)
+            (folder / ".built").write_text("")
+    return folder
+
+
 @pytest.fixture(scope="session")
 def tiny_dataset(ray_local, tmp_path_factory):
-    from datagen.generation.generate import generate
-    from datagen.problem.grids import load_config
-    root = tmp_path_factory.mktemp("tiny") / "data"
-    summary = generate(load_config(ROOT / "configs" / "tiny.yaml"), root)
-    return root, summary
+    """(root, the generation summary)."""
+    import json
+
+    def build(folder):
+        from datagen.generation.generate import generate
+        from datagen.problem.grids import load_config
+        summary = generate(load_config(ROOT / "configs" / "tiny.yaml"), folder / "data")
+        (folder / "summary.json").write_text(json.dumps(summary, default=str))
+    folder = shared(tmp_path_factory, "tiny", build)
+    return folder / "data", json.loads((folder / "summary.json").read_text())
 
 
 @pytest.fixture(scope="session")
 def tiny_bundle(tiny_dataset, tmp_path_factory):
     """The nine tiny models, a few steps each (train all, as a subprocess), with their bundle."""
     data = tiny_dataset[0]
-    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
-    runs = tmp_path_factory.mktemp("bundle") / "runs"
-    r = subprocess.run([sys.executable, "-m", "train", "all", "--config", "tiny", "--data", str(data), "--out", str(runs),
-                        "--max-steps", "12"], cwd=ROOT, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
-    return runs
+
+    def build(folder):
+        subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True,
+                       capture_output=True)
+        r = subprocess.run([sys.executable, "-m", "train", "all", "--config", "tiny", "--data", str(data), "--out",
+                            str(folder / "runs"), "--max-steps", "12"], cwd=ROOT, capture_output=True, text=True,
+                           timeout=900)
+        assert r.returncode == 0, r.stderr[-3000:]
+    return shared(tmp_path_factory, "bundle", build) / "runs"
 
 
 @pytest.fixture
