@@ -56,16 +56,23 @@ def read_recording(path, fs_hz: float | None = None) -> tuple[np.ndarray, float,
         from scipy.io import wavfile
         if fs_hz is not None:
             raise ConfigError("--fs", fs_hz, "not given for a .wav (its header says its sampling rate)")
+        import struct
+        import warnings
         try:
-            rate, x = wavfile.read(path)
-        except ValueError as e:
-            raise ConfigError("--input", str(path), f"a readable .wav ({e})") from None
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", wavfile.WavFileWarning)  # a data chunk cut short is refused too
+                rate, x = wavfile.read(path)
+        except (ValueError, EOFError, struct.error, wavfile.WavFileWarning) as e:
+            raise ConfigError("--input", str(path), f"a complete, readable .wav ({e})") from None
         full = np.issubdtype(x.dtype, np.integer) and x.size and np.abs(x.astype(np.int64)).max() >= np.iinfo(x.dtype).max
         x, fs_hz = x.astype(np.float64), float(rate)
     elif path.suffix.lower() == ".npy":
         if fs_hz is None:
             raise ConfigError("--fs", None, "the sampling rate in Hz of a .npy time series")
-        x, full = np.load(path, allow_pickle=False).astype(np.float64), False
+        try:
+            x, full = np.load(path, allow_pickle=False).astype(np.float64), False
+        except (ValueError, OSError, EOFError) as e:
+            raise ConfigError("--input", str(path), f"a complete .npy of numbers ({e})") from None
     else:
         raise ConfigError("--input", str(path), "a .wav or .npy time series")
     if x.ndim == 2 and 1 in x.shape:

@@ -49,7 +49,7 @@ def localize_file(models, input_path, out, fs_hz: float | None = None, pulse_s: 
             raise ConfigError("--input", input_path, "an existing .npy file")
         try:
             x = np.load(input_path, allow_pickle=False)
-        except (ValueError, OSError) as e:
+        except (ValueError, OSError, EOFError) as e:
             raise ConfigError("--input", input_path, f"a readable .npy of numbers ({e})") from None
         freqs = grid_spec("--freqs", freqs) if freqs else None
     loc = Localizer(models, backend)

@@ -12,8 +12,9 @@ The experiment as the paper describes it, and what stands in where it gives no n
   BATHY_STEP_M, linear between), every pulse propagating over its own stretch of it in the adiabatic
   field of datagen.physics.track; the hydrophone is moored 0.2 m above its own bottom, so the
   receiver stays put while the bottom under the source drifts;
-- the seabed: one draw, uniform within the search bounds (infer.mfp.Space.bounds: Table 2's span),
-  so almost surely not a grid point (checked); water column as the grid's (isovelocity 1480 m/s);
+- the seabed: one draw from one fixed prior whatever the flags: uniform within Table 2's span of each
+  parameter (configs/paper.yaml's grid; a parameter it fixes stays fixed), from a generator of its
+  own, so almost surely not a grid point (checked); water column as the grid's (isovelocity 1480 m/s);
 - the source spectrum varies pulse to pulse (datagen.problem.observation.random_spectra, Sec. III D 3's family);
 - noise grows with range: the in-band SNR of each pulse (Eq. 13 in datagen.problem.observation's reading)
   falls linearly from --snr-near to --snr-far dB over the track. The noise is stationary white
@@ -77,8 +78,16 @@ def schedule(n: int, interval_s: float) -> np.ndarray:
     return START_S + interval_s * i + PAUSE_S * (i >= FIRST_LEG)
 
 
-def draw_truth(space, n: int, interval_s: float, snr_db, rng) -> Truth:
+def draw_seabed(seed: int) -> dict:
+    """The trial's seabed: uniform within Table 2's span of each parameter but the water depth, from
+    a generator of its own (the same seabed with or without the baselines, whatever the grid)."""
+    from datagen.problem.grids import load_config
     from infer.mfp import ENV_FIELDS
+    axes, rng = load_config("paper").grid.axes, np.random.default_rng([seed, 1])
+    return {k: float(rng.uniform(axes[k].min(), axes[k].max())) for k in ENV_FIELDS[1:]}
+
+
+def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng) -> Truth:
     t = schedule(n, interval_s)
     frac = (t - t[0]) / max(t[-1] - t[0], 1e-9)
     r = TRACK_M[0] + frac * (TRACK_M[1] - TRACK_M[0])
@@ -91,8 +100,7 @@ def draw_truth(space, n: int, interval_s: float, snr_db, rng) -> Truth:
         v = w[i - 1] + rng.normal(0, WATER_STEP_M)
         lo, hi = WATER_DEPTH_M
         w[i] = lo + abs(v - lo) if v < lo else hi - abs(v - hi) if v > hi else v
-    bounds = dict(zip(ENV_FIELDS, space.bounds()))
-    seabed = {k: float(rng.uniform(*bounds[k])) for k in ENV_FIELDS[1:]}
+    seabed = draw_seabed(seed)
     snr = snr_db[0] + (r - TRACK_M[0]) / np.ptp(TRACK_M) * (snr_db[1] - snr_db[0])
     return Truth(t, r, z, np.interp(r, nodes, w), snr, seabed, np.stack([nodes, w], 1))
 
@@ -206,7 +214,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    truth = draw_truth(space, pulses, interval_s, snr_db, rng)
+    truth = draw_truth(pulses, interval_s, snr_db, seed, rng)
     if all(np.isclose(space.grid.axes[k], v).any() for k, v in truth.seabed.items()):
         raise RuntimeError("the trial's seabed fell on a grid point; draw another seed")
     x, clean = simulate(space, truth, loc.freqs_hz, rng)

@@ -63,7 +63,8 @@ def test_synthesis_refuses_frequencies_off_its_grid():
 
 
 @pytest.mark.parametrize("case", ["silent", "clipped", "full-scale", "low-fs", "short-window", "no-pulse", "fs-for-wav",
-                                  "npy-without-fs", "stereo"])
+                                  "npy-without-fs", "stereo", "wav-header-cut", "wav-data-cut", "empty-spectra",
+                                  "npy-cut"])
 def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, tmp_path, capsys):
     from scipy.io import wavfile
 
@@ -86,13 +87,20 @@ def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, 
         extra = []
     elif case == "stereo":
         x = np.stack([x, x], axis=1)
-    if case in ("full-scale", "fs-for-wav"):
+    if case in ("full-scale", "fs-for-wav", "wav-header-cut", "wav-data-cut"):
         path = tmp_path / "rec.wav"
         pcm = np.round(x / np.abs(x).max() * (32767 if case == "full-scale" else 16000)).astype(np.int16)
         wavfile.write(path, int(FS), pcm)
         extra = ["--fs", str(FS)] if case == "fs-for-wav" else []
+        if case.startswith("wav-"):  # a header cut inside its fmt chunk, or the data chunk cut short
+            path.write_bytes(path.read_bytes()[:24 if case == "wav-header-cut" else 20_000])
+    elif case == "empty-spectra":  # zero samples of the bundle's 101 frequencies
+        np.save(path, np.zeros((0, 101), np.float32))
+        extra = []
     else:
         np.save(path, x)
+        if case == "npy-cut":
+            path.write_bytes(path.read_bytes()[:1000])
     out = tmp_path / "res" / "r.json"
     capsys.readouterr()
     code = main(["localize", "--models", str(tiny_bundle), "--input", str(path), "--out", str(out), *extra])

@@ -59,6 +59,9 @@ def test_the_trial_runs_the_baseline_on_the_same_pulses(tiny_bundle, tiny_datase
     assert m["mfp_exhaustive"]["pulses"] == m["cascade"]["pulses"]
     assert m["mfp_exhaustive"]["replicas"] == 16 * 30 * 191
     assert "MFP, exhaustive" in (out / "README.md").read_text()
+    # the same ocean with and without the baselines: the seabed is the seed's alone
+    from infer.trial import SEED, draw_seabed
+    assert m["seabed"] == draw_seabed(SEED) and m["seed"] == SEED
 
 
 @pytest.mark.parametrize("extra, field", [(["--interval-s", "3"], "--interval-s"), (["--baseline", "mfp"], "--data"),
