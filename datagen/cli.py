@@ -2,7 +2,7 @@
 datagen.common.cli)."""
 from __future__ import annotations
 
-from datagen.commands import field, generate, modes, plan, read, sensitivity, verify
+from datagen.commands import field, generate, mismatch, modes, plan, read, sensitivity, verify
 from datagen.common.cli import run_commands
 
 #: command -> (module, one-line help)
@@ -13,6 +13,7 @@ COMMANDS = {
     "generate": (generate, "generate a config's replica grid and evaluation sets into shards, on Ray"),
     "plan": (plan, "print what generating a config takes: environments, samples, shards, bytes, core-hours"),
     "verify": (verify, "check every shard of a dataset against its manifest (size, sha256, records, values)"),
+    "mismatch": (mismatch, "write the mismatch suite: evaluation samples off the training prior, factor by factor"),
     "read": (read, "print samples (features, range, depth, environment) of a dataset, or time its batched reader"),
 }
 

@@ -1,8 +1,12 @@
-"""Calibrated uncertainty (beyond the paper): one temperature per model, fitted on the validation set.
+"""Calibrated uncertainty (beyond the paper): one temperature per model, fitted on a calibration set.
 
 Temperature scaling (Guo et al. 2017): probabilities softmax(z / T) with the single T > 0 that
-minimizes the negative log-likelihood of the validation set (eval/validation.tar cut to the
-model's interval, the set the checkpoint was chosen on; scipy.optimize.minimize_scalar over log T).
+minimizes the negative log-likelihood of a calibration set cut to the model's interval
+(scipy.optimize.minimize_scalar over log T). The calibration set: a factor of a suite that
+`datagen mismatch` wrote (by default `in-prior`: random environments of the training prior at
+continuous positions, none of them the checkpoint's validation environment; `noise` for models
+meant for noisy data), or, without one, eval/validation.tar (the one environment the checkpoint was
+chosen on: in-sample, and on the class grid).
 It changes no decision (the argmax) and only how confident the probabilities are. The expected
 calibration error (ECE, 15 equal-width confidence bins) is reported before and after.
 """
@@ -10,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import minimize_scalar
+
+from datagen.common.errors import ConfigError
 
 ECE_BINS = 15
 
@@ -46,28 +52,59 @@ def ece(probs: np.ndarray, y: np.ndarray, bins: int = ECE_BINS) -> float:
     return float(total)
 
 
-def calibrate(localizer, dataset) -> dict:
-    """Fit every model's temperature on the validation set; returns name -> {temperature, nll and
-    ece before and after} (the caller writes the temperatures into the bundle)."""
+def scores(logits: np.ndarray, y: np.ndarray, t: float) -> dict:
+    """NLL and ECE of classes y at T = 1 ("before") and at t ("after")."""
+    return {"temperature": t, "nll_before": nll(logits, y), "nll_after": nll(logits, y, t),
+            "ece_before": ece(softmax(logits), y), "ece_after": ece(softmax(logits / t), y), "samples": int(len(y))}
+
+
+def calibrate(localizer, dataset=None, suite=None, factor: str = "in-prior") -> dict:
+    """Fit every model's temperature on a suite's factor (suite: a `datagen mismatch` directory) or,
+    without a suite, on the dataset's validation set; returns name -> {temperature, nll and ece before
+    and after, samples, set} (the caller writes the temperatures into the bundle)."""
+    from datagen.dataset.dataset import validation_arrays
+    from datagen.dataset.suite import model_arrays, read_suite
+    if suite is not None:
+        meta, factors = read_suite(suite)
+        if factor not in factors:
+            raise ConfigError("--factor", factor, f"one of the suite's factors {sorted(factors)}")
+        if not np.allclose(meta["freqs_hz"], localizer.freqs_hz):
+            raise ConfigError("--suite", str(suite), "a suite at the bundle's frequencies")
+        arrays, where = (lambda spec: model_arrays(factors[factor], spec)), f"{suite} ({factor})"
+    else:
+        arrays, where = (lambda spec: validation_arrays(dataset, spec)[:2]), "validation"
+    out = {}
+    for name, spec in localizer.specs.items():
+        x, y = arrays(spec)
+        if len(y) == 0:
+            raise ConfigError("calibration set", where, f"samples inside {name}'s interval")
+        logits = localizer.logits(name, x)
+        out[name] = {**scores(logits, y, fit_temperature(logits, y)), "set": where}
+    return out
+
+
+def stored_scores(localizer, dataset) -> dict:
+    """Each model's stored temperature (T = 1 uncalibrated) scored on the dataset's validation set:
+    NLL and ECE at T = 1 and at the stored T, held out where T was fitted on a calibration suite (the
+    report's table: nothing refitted)."""
     from datagen.dataset.dataset import validation_arrays
     out = {}
     for name, spec in localizer.specs.items():
         x, y, _ = validation_arrays(dataset, spec)
-        logits = localizer.logits(name, x)
-        t = fit_temperature(logits, y)
-        out[name] = {"temperature": t, "nll_before": nll(logits, y), "nll_after": nll(logits, y, t),
-                     "ece_before": ece(softmax(logits), y), "ece_after": ece(softmax(logits / t), y),
-                     "samples": int(len(y))}
+        out[name] = {**scores(localizer.logits(name, x), y, localizer.temperature[name]),
+                     "fitted_on": localizer.calibrated_on.get(name)}
     return out
 
 
-def calibrate_bundle(models, data) -> dict:
-    """Fit every model's temperature on data's validation set and store it in the bundle (models.json
-    `temperature` and `calibration`); returns name -> the statistics of `calibrate`."""
+def calibrate_bundle(models, data=None, suite=None, factor: str = "in-prior") -> dict:
+    """Fit every model's temperature (on the suite's factor, else on data's validation set) and store
+    it in the bundle (models.json `temperature` and `calibration`); returns name -> the statistics of
+    `calibrate`."""
     from datagen.dataset.dataset import Dataset
     from infer.cascade import Localizer
     from train.bundle import read_bundle, write_entry
-    stats = calibrate(Localizer(models), Dataset(data))
+    loc = Localizer(models)
+    stats = calibrate(loc, None if suite is not None else Dataset(data), suite, factor)
     entries = read_bundle(models)
     for name, s in stats.items():
         write_entry(models, {**entries[name], "temperature": s["temperature"], "calibration": s})

@@ -10,8 +10,12 @@ depth models whose interval holds that step-1 class (datagen.problem.labels.step
 3 has them), batched by interval, never one sample at a time. Features are Eqs. 2-4
 (datagen.problem.features). Probabilities are the softmax of logits / T with each model's temperature from
 the bundle (infer.calibration; T = 1 before calibration). The estimate is the most probable class's
-value; the credible interval spans the 5th to 95th percentile of the class distribution, which is
-ordered in range (or depth).
+value under the routed pair (the paper's cascade). The 90 % credible interval is of the whole
+cascade's belief, not of one route: the mixture over every step-1 class c of P(c) x that route's
+step-2 distribution (each route with P(c) > ROUTE_FLOOR is evaluated; the overlaps of Table 3 exist
+for this), on the union of the routes' class grids, from the 5th to the 95th percentile class, to
+the outer edges of those classes' bins (a class is a bin step wide, so a confident model still
+returns the bin the truth may be anywhere in).
 
 Backends: "torch" (the checkpoints), "onnx" (OUT/onnx/, python -m infer export) and "onnx-int8"
 (OUT/onnx-int8/, export --quantize int8; how its classes agree with fp32: OUT/onnx-int8/check.json).
@@ -29,6 +33,7 @@ from datagen.problem.labels import ModelSpec, step2_models
 from infer.calibration import softmax
 
 CREDIBLE = 0.90
+ROUTE_FLOOR = 1e-3  # step-1 probability below which a route's step-2 models are not run for a sample
 BACKENDS = ("torch", "onnx", "onnx-int8")  # an onnxruntime backend reads OUT/<backend>/<name>.onnx (infer.export)
 
 
@@ -57,13 +62,14 @@ def class_values(spec: ModelSpec) -> np.ndarray:
     return spec.first_m + spec.step_m * np.arange(spec.n_classes)
 
 
-def credible(probs: np.ndarray, values: np.ndarray, mass: float = CREDIBLE) -> np.ndarray:
-    """(N, 2): the values at the (1 - mass) / 2 and (1 + mass) / 2 quantiles of each row's class
-    distribution (classes ordered by value)."""
-    cdf = np.cumsum(probs, axis=1)
+def credible(probs: np.ndarray, values: np.ndarray, half_bin: float, mass: float = CREDIBLE) -> np.ndarray:
+    """(N, 2): from the lower edge of the class at the (1 - mass) / 2 quantile of each row's class
+    distribution to the upper edge of the class at its (1 + mass) / 2 quantile (classes ordered by
+    value, each half_bin either side of its value; rows need not sum to 1)."""
+    cdf = np.cumsum(probs, axis=1) / probs.sum(axis=1, keepdims=True)
     lo = np.argmax(cdf >= (1 - mass) / 2, axis=1)
     hi = np.argmax(cdf >= (1 + mass) / 2 - 1e-9, axis=1)
-    return np.stack([values[lo], values[hi]], axis=1)
+    return np.stack([values[lo] - half_bin, values[hi] + half_bin], axis=1)
 
 
 class Localizer:
@@ -91,6 +97,8 @@ class Localizer:
             raise ConfigError("models", sorted(models), "models of one feature grid (n_f, frequencies)")
         self.freqs_hz, self.n_f = np.asarray(first["freqs_hz"]), first["n_f"]
         self.temperature = {name: float(e.get("temperature", 1.0)) for name, e in models.items()}
+        self.calibrated_on = {name: e["calibration"].get("set", "validation") for name, e in models.items()
+                              if "calibration" in e}
         if backend not in BACKENDS:
             raise ConfigError("backend", backend, f"one of {', '.join(BACKENDS)}")
         self.backend = backend
@@ -126,6 +134,8 @@ class Localizer:
         x = np.asarray(spectra)
         if x.ndim == 0 or x.shape[-1] != len(self.freqs_hz):
             raise ConfigError("input shape", tuple(x.shape), f"(..., {len(self.freqs_hz)}): the bundle's frequencies last")
+        if x.size == 0:
+            raise ConfigError("input shape", tuple(x.shape), f"at least one spectrum of {len(self.freqs_hz)} frequencies")
         if freqs_hz is not None and not np.allclose(freqs_hz, self.freqs_hz):
             raise ConfigError("--freqs", [float(freqs_hz[0]), float(freqs_hz[-1]), len(freqs_hz)],
                               f"the bundle's {len(self.freqs_hz)} frequencies {self.freqs_hz[0]:g}-{self.freqs_hz[-1]:g} Hz")
@@ -148,14 +158,18 @@ class Localizer:
         p1 = self.probs(self.step1.name, q)
         k = p1.argmax(axis=1)
         r, d = np.zeros(n), np.zeros(n)
-        rci, dci = np.zeros((n, 2)), np.zeros((n, 2))
-        for c, (rm, dm) in enumerate(self.routes):
-            sel = np.flatnonzero(k == c)
+        axes = [np.unique(np.concatenate([class_values(pair[j]) for pair in self.routes])) for j in (0, 1)]
+        mix = [np.zeros((n, len(a))) for a in axes]  # the cascade's range and depth distributions
+        for c, pair in enumerate(self.routes):
+            sel = np.flatnonzero(p1[:, c] > ROUTE_FLOOR)  # holds every sample routed to c (its P(c) >= 1/4)
             if not len(sel):
                 continue
-            pr, pd = self.probs(rm.name, q[sel]), self.probs(dm.name, q[sel])
-            rv, dv = class_values(rm), class_values(dm)
-            r[sel], d[sel] = rv[pr.argmax(1)], dv[pd.argmax(1)]
-            rci[sel], dci[sel] = credible(pr, rv), credible(pd, dv)
+            routed = k[sel] == c
+            for j, (spec, est) in enumerate(zip(pair, (r, d))):
+                probs, values = self.probs(spec.name, q[sel]), class_values(spec)
+                est[sel[routed]] = values[probs[routed].argmax(1)]
+                mix[j][sel[:, None], np.searchsorted(axes[j], values)[None]] += p1[sel, c:c + 1] * probs
+        half = [0.5 * self.routes[0][j].step_m for j in (0, 1)]  # every route's classes are one step apart
+        rci, dci = (credible(m, a, h) for m, a, h in zip(mix, axes, half))
         return Estimate((r / 1e3).reshape(lead), d.reshape(lead), k.reshape(lead), (rci / 1e3).reshape(*lead, 2),
                         dci.reshape(*lead, 2), p1.reshape(*lead, -1))

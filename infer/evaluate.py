@@ -10,7 +10,8 @@ On the evaluation sets that `datagen generate` writes (datagen.generation.evalse
   with --compare (models trained with noise augmentation, say);
 - the full cascade over 1-20 km on cases 1-4 (range and depth MAE and the error-percentage curves
   of Fig. 13), with the coverage of its 90 % credible intervals;
-- calibration: each model's validation NLL and ECE before and after its temperature;
+- calibration: each model's stored temperature and its validation NLL and ECE at T = 1 and at it
+  (held out where the temperature was fitted on a calibration suite: `infer calibrate --suite`);
 - with --baseline mfp, the matched-field baselines (infer.mfp, Eq. 14) on the same samples: the
   exhaustive search over the replicas (--replicas, default the dataset's training shards) on every
   test above, and focalization on --focalize samples of each case's 1-20 km line; the step-1
@@ -191,7 +192,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     if focalize_n < 0:
         raise ConfigError("--focalize", focalize_n, "an integer >= 0 (samples per case)")
     from datagen.dataset.dataset import Dataset
-    from infer.calibration import calibrate
+    from infer.calibration import stored_scores
     from infer.cascade import Localizer
     from infer.figures import draw_all
     loc = Localizer(models, backend)
@@ -221,7 +222,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
         print("evaluate: matched-field baselines (infer.mfp)", file=sys.stderr, flush=True)
         sets = list(CASES) + (["case3-spectrum"] if "spectrum" in m else []) + snrs
         m["baseline"] = mfp_tests(loc, ds, Dataset(replicas) if replicas else ds, sets, focalize_n)
-    m["calibration"] = calibrate(loc, ds)
+    m["calibration"] = stored_scores(loc, ds)
     m["figures"] = draw_all(m, out)
     write_json(out / "metrics.json", m)
     write_text(out / "README.md", report_markdown(m))
@@ -279,10 +280,10 @@ def report_markdown(m: dict) -> str:
             base.append(f"\nFocalized (differential evolution over the ten parameters, started from the exhaustive "
                         f"match) on {n} samples of the cases' 1-20 km lines: range MAE {fo['range_mae_km']:.3f} km, depth "
                         f"MAE {fo['depth_mae_m']:.2f} m, {fo['seconds_per_sample']:.1f} s per sample.")
-    cal = ["| model | T | val NLL before / after | ECE before / after |", "|---|---|---|---|"]
+    cal = ["| model | stored T | fitted on | val NLL T = 1 / stored T | ECE T = 1 / stored T |", "|---|---|---|---|---|"]
     for name, c in m["calibration"].items():
-        cal.append(f"| {name} | {c['temperature']:.3f} | {c['nll_before']:.3f} / {c['nll_after']:.3f} | "
-                   f"{c['ece_before']:.3f} / {c['ece_after']:.3f} |")
+        cal.append(f"| {name} | {c['temperature']:.3f} | {c['fitted_on'] or 'not calibrated'} | "
+                   f"{c['nll_before']:.3f} / {c['nll_after']:.3f} | {c['ece_before']:.3f} / {c['ece_after']:.3f} |")
     figs = "\n".join(f"![{f}]({f})" for f in m["figures"])
     return (f"# Evaluation report\n\nBundle `{m['bundle']}`, data `{m['data']}`, backend {m['backend']}. "
             f"Paper: Niu et al., JASA 146(1), 2019 (Sec. III D).\n\n## Cases 1-4 (Figs. 7, 8, 13)\n\n"

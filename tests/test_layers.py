@@ -41,7 +41,8 @@ RULES = {
     "infer.__main__": ("infer.cli",),
     # the main job calls library functions, never a command
     "oceanloc": ("datagen.common", "datagen.problem", "datagen.dataset", "datagen.generation", "train.config",
-                 "train.fit_all", "train.summary", "infer.calibration", "infer.evaluate", "infer.trial", "oceanloc",
+                 "train.fit_all", "train.summary", "infer.calibration", "infer.evaluate", "infer.mismatch", "infer.trial",
+                 "oceanloc",
                  # the recipe sweep: a fit's plan and logs, a finished model's entry, the paper's cases
                  "train.fit", "train.plots", "train.bundle", "infer.paper"),
     "oceanloc.commands": ("datagen.common", "oceanloc"),

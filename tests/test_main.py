@@ -26,7 +26,10 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     models = json.loads((out / "runs" / "models.json").read_text())["models"]
     assert len(models) == 9 and all(m["steps"] == 3 for m in models.values())
     assert "139,392" in r.stdout and "798,716,160" in r.stdout and "core-hours" in r.stdout
-    assert all("temperature" in m for m in models.values())
+    assert all(m["calibration"]["set"] == f"{out / 'calibration'} (in-prior)" for m in models.values())
+    suite = json.loads((out / "mismatch" / "suite.json").read_text())
+    assert len(suite["factors"]) == 11 and suite["seed"] != json.loads((out / "calibration" / "suite.json").read_text())["seed"]
+    assert "| all | 64 |" in (out / "report" / "mismatch.md").read_text()
     report = json.loads((out / "report" / "metrics.json").read_text())
     assert set(report["cases"]) == {"case1", "case2", "case3", "case4"} and (out / "report" / "fig7_step1.png").is_file()
     assert "exhaustive" in report["baseline"] and (out / "trial" / "fig12_trial.png").is_file()

@@ -39,6 +39,14 @@ def write_text(path, text: str):
         tmp.write_text(text)
 
 
+def write_bytes(path, data: bytes):
+    """Write a binary file atomically (temporary name, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
 def write_json(path, obj):
     """Write JSON atomically (temporary name, then rename)."""
     write_text(path, json.dumps(obj, indent=1) + "\n")

@@ -1,19 +1,27 @@
-"""`python -m infer calibrate --models runs/ --data DIR`: fit each model's temperature on the validation
-set and store it in the bundle (infer.calibration.calibrate_bundle), printing the validation NLL and
-ECE before and after."""
+"""`python -m infer calibrate --models runs/ --suite CAL [--factor in-prior]` (or `--data DIR`): fit each
+model's temperature on a calibration set and store it in the bundle (infer.calibration.calibrate_bundle),
+printing its NLL and ECE before and after."""
 from __future__ import annotations
 
+from datagen.common.errors import ConfigError
 from infer.commands.flags import add_bundle_flag
 
 
 def add_arguments(p):
     add_bundle_flag(p)
-    p.add_argument("--data", required=True, help="the dataset it was trained on (its eval/validation.tar)")
+    p.add_argument("--suite", default=None, help="a calibration set: a directory written by `python -m datagen "
+                   "mismatch` (random environments of the training prior; give it a seed of its own)")
+    p.add_argument("--factor", default="in-prior", help="--suite: the factor to fit on (default in-prior; "
+                   "noise for models trained for noisy data)")
+    p.add_argument("--data", default=None, help="without --suite: the dataset it was trained on, to fit on its "
+                   "eval/validation.tar (the checkpoint's own validation environment: in-sample)")
 
 
 def run(args) -> int:
     from infer.calibration import calibrate_bundle
-    for name, s in calibrate_bundle(args.models, args.data).items():
+    if (args.suite is None) == (args.data is None):
+        raise ConfigError("--suite/--data", args.suite or args.data, "one of them: a calibration suite, or a dataset")
+    for name, s in calibrate_bundle(args.models, args.data, args.suite, args.factor).items():
         print(f"calibrate {name:<16} T {s['temperature']:6.3f}  NLL {s['nll_before']:.4f} -> {s['nll_after']:.4f}  "
-              f"ECE {s['ece_before']:.4f} -> {s['ece_after']:.4f}  ({s['samples']} validation samples)")
+              f"ECE {s['ece_before']:.4f} -> {s['ece_after']:.4f}  ({s['samples']} samples of {s['set']})")
     return 0

@@ -20,12 +20,15 @@ def add_arguments(p):
     p.add_argument("--max-steps", type=int, default=None, help="cap every model's steps (default: the config's)")
     p.add_argument("--focalize", type=int, default=1, metavar="N",
                    help="sea trial: focalized MFP on N pulses (default 1; about a minute each here)")
+    p.add_argument("--suite-samples", type=int, default=64, metavar="N",
+                   help="the mismatch suite's samples per factor (default 64; 4x N calibrate the temperatures)")
 
 
 def run(args) -> int:
     from oceanloc.console import Console
     from oceanloc.job import prepare_job, run_job
-    job = prepare_job(args.out, args.grid, args.train_config, args.plan, args.address, args.max_steps, args.focalize)
+    job = prepare_job(args.out, args.grid, args.train_config, args.plan, args.address, args.max_steps, args.focalize,
+                      args.suite_samples)
     log = Path(args.out) / LOG
     log.parent.mkdir(parents=True, exist_ok=True)
     with Console(log, header=" ".join(["python -m oceanloc", *sys.argv[1:]])) as console:

@@ -1,0 +1,168 @@
+"""The mismatch suite (`python -m infer evaluate --suite mismatch --mismatch SUITE --models RUNS --data DATA
+--out REPORT`): the cascade and the exhaustive matched-field search asked the same question on the
+same samples, factor by factor (datagen.generation.mismatch writes them).
+
+The question: where is the source, anywhere in 1-20 km and 2-60 m. The networks answer with the
+cascade (step 1 over 1-20 km, then the routed range and depth models) and its 90 % credible
+intervals; MFP with the best of every replica of the replica database (DATA's training shards, or
+--replicas: the training grid, never an evaluation environment) over 1-20 km and every depth, its
+step-1 interval the one its range falls in. Per factor and method: step-1 accuracy (Eq. 9) with its
+Wilson interval, range and depth MAE (Eq. 10) with percentile-bootstrap intervals, and the paired
+difference of the two methods' absolute errors on the same samples (bootstrap over samples): the
+winner is the method whose MAE is lower with the difference's interval excluding 0, else "tie".
+Coverage of the cascade's 90 % intervals with Wilson intervals: truths are continuous positions,
+so a class-centre interval cannot pass by sitting on the grid.
+
+Times are throughput, both methods batched over every sample of the suite on this machine (the
+cascade in one call; the search in one pass over the replicas shared by all samples), so they are
+seconds per sample of a batch, not the latency of one sample alone.
+
+Writes REPORT/mismatch.json, REPORT/mismatch.md and REPORT/mismatch.png.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from datagen.common.errors import ConfigError
+from datagen.common.files import write_json, write_text
+from infer.evaluate import BOOTSTRAP, CONFIDENCE, mae_interval, wilson
+
+METHODS = ("networks", "mfp")
+
+
+def paired_interval(a, b, level: float = CONFIDENCE) -> list[float]:
+    """Percentile-bootstrap interval of mean |a| - mean |b| over the same resampled samples."""
+    d = np.abs(np.asarray(a, float)) - np.abs(np.asarray(b, float))
+    means = d[np.random.default_rng(1).integers(0, len(d), (BOOTSTRAP, len(d)))].mean(1)
+    return [float(np.quantile(means, (1 - level) / 2)), float(np.quantile(means, (1 + level) / 2))]
+
+
+def winner(interval: list[float]) -> str:
+    """networks (their errors lower), mfp, or tie (the paired interval holds 0)."""
+    return "networks" if interval[1] < 0 else "mfp" if interval[0] > 0 else "tie"
+
+
+def method_scores(r_true, z_true, r_est, z_est, k_true, k_est) -> dict:
+    right = int(np.sum(k_est == k_true))
+    return {"step1_accuracy_percent": 100 * right / len(k_true), "step1_accuracy_ci95": wilson(right, len(k_true)),
+            "range_mae_km": float(np.mean(np.abs(r_est - r_true)) / 1e3),
+            "range_mae_km_ci95": mae_interval((r_est - r_true) / 1e3),
+            "depth_mae_m": float(np.mean(np.abs(z_est - z_true))), "depth_mae_m_ci95": mae_interval(z_est - z_true)}
+
+
+def coverage(lo, hi, truth) -> dict:
+    inside = int(np.sum((lo <= truth + 1e-9) & (truth <= hi + 1e-9)))
+    return {"percent": 100 * inside / len(truth), "ci95": wilson(inside, len(truth)),
+            "mean_width": float(np.mean(hi - lo))}
+
+
+def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replicas=None) -> dict:
+    """Score the bundle's cascade and the exhaustive search over the replicas (default: data's training
+    shards) on every factor of the suite; writes OUT/mismatch.{json,md,png} and returns the metrics."""
+    from datagen.dataset.dataset import Dataset
+    from datagen.dataset.suite import read_suite
+    from datagen.problem.labels import label
+    from infer.cascade import Localizer
+    from infer.mfp import exhaustive
+    suite, factors = read_suite(suite_dir)
+    loc = Localizer(models, backend)
+    if not np.allclose(suite["freqs_hz"], loc.freqs_hz):
+        raise ConfigError("--mismatch", str(suite_dir), "a suite at the bundle's frequencies")
+    db = Dataset(replicas or data)
+    if not np.allclose(db.freqs_hz, loc.freqs_hz):
+        raise ConfigError("--replicas", str(replicas or data), "a replica database at the bundle's frequencies")
+    names = list(factors)
+    mags = np.concatenate([factors[f].mag for f in names])
+    print(f"evaluate: mismatch suite, {len(names)} factors, {len(mags):,} samples: the cascade, then exhaustive MFP "
+          f"over {db.root}'s replicas", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    est = loc.localize(mags)
+    net_s = (time.perf_counter() - t0) / len(mags)
+    found = exhaustive(db, mags, loc.n_f)
+    m = {"bundle": str(models), "suite": str(suite_dir), "replicas": str(db.root), "replica_count": found.replicas,
+         "seed": suite["seed"], "prior": suite["prior"],
+         "seconds_per_sample_batched": {"networks": net_s, "mfp": found.seconds / len(mags)}, "factors": {}}
+    i = 0
+    for name in names:
+        f = factors[name]
+        s = slice(i, i + len(f.mag))
+        i += len(f.mag)
+        k_true = label(loc.step1, f.range_m)
+        net = method_scores(f.range_m, f.depth_m, est.range_km[s] * 1e3, est.depth_m[s], k_true, est.interval[s])
+        mfp = method_scores(f.range_m, f.depth_m, found.range_m[s], found.depth_m[s], k_true,
+                            label(loc.step1, np.clip(found.range_m[s], *loc.step1.interval_m)))
+        dr = paired_interval(est.range_km[s] - f.range_m / 1e3, (found.range_m[s] - f.range_m) / 1e3)
+        dz = paired_interval(est.depth_m[s] - f.depth_m, found.depth_m[s] - f.depth_m)
+        m["factors"][name] = {
+            "samples": len(f.mag), "networks": net, "mfp": mfp,
+            "range_mae_difference_km_ci95": dr, "depth_mae_difference_m_ci95": dz,
+            "range_winner": winner(dr), "depth_winner": winner(dz),
+            "coverage_90": {"range": coverage(est.range_ci_km[s, 0], est.range_ci_km[s, 1], f.range_m / 1e3),
+                            "depth": coverage(est.depth_ci_m[s, 0], est.depth_ci_m[s, 1], f.depth_m)}}
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    m["figure"] = str(draw(m, out / "mismatch.png"))
+    write_json(out / "mismatch.json", m)
+    write_text(out / "mismatch.md", markdown(m))
+    print(f"evaluate: {out / 'mismatch.json'}, {out / 'mismatch.md'}, {out / 'mismatch.png'}", file=sys.stderr)
+    return m
+
+
+def _ci(v: list[float], fmt: str) -> str:
+    return f"[{v[0]:{fmt}}, {v[1]:{fmt}}]"
+
+
+def markdown(m: dict) -> str:
+    s = m["seconds_per_sample_batched"]
+    lines = ["# The mismatch suite: the networks and exhaustive MFP on the same samples",
+             "",
+             f"Bundle `{m['bundle']}`; suite `{m['suite']}` (seed {m['seed']}); MFP over the {m['replica_count']:,} "
+             f"replicas of `{m['replicas']}`. Brackets: 95 % intervals (Wilson; bootstrap over samples). Winner: "
+             "lower MAE with the paired difference's interval excluding 0.",
+             "",
+             "| factor | samples | step-1 accuracy % networks | MFP | range MAE km networks | MFP | winner | "
+             "depth MAE m networks | MFP | winner | 90 % coverage range / depth % |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, f in m["factors"].items():
+        n, p, c = f["networks"], f["mfp"], f["coverage_90"]
+        lines.append(
+            f"| {name} | {f['samples']} | {n['step1_accuracy_percent']:.1f} {_ci(n['step1_accuracy_ci95'], '.0f')} | "
+            f"{p['step1_accuracy_percent']:.1f} {_ci(p['step1_accuracy_ci95'], '.0f')} | "
+            f"{n['range_mae_km']:.2f} {_ci(n['range_mae_km_ci95'], '.2f')} | "
+            f"{p['range_mae_km']:.2f} {_ci(p['range_mae_km_ci95'], '.2f')} | {f['range_winner']} | "
+            f"{n['depth_mae_m']:.1f} {_ci(n['depth_mae_m_ci95'], '.1f')} | "
+            f"{p['depth_mae_m']:.1f} {_ci(p['depth_mae_m_ci95'], '.1f')} | {f['depth_winner']} | "
+            f"{c['range']['percent']:.0f} / {c['depth']['percent']:.0f} |")
+    lines += ["", f"Seconds per sample, batched over all {sum(f['samples'] for f in m['factors'].values()):,} "
+              f"samples (throughput, not one sample's latency): networks {s['networks']:.2g}, "
+              f"exhaustive MFP {s['mfp']:.2g}.", ""]
+    return "\n".join(lines)
+
+
+def draw(m: dict, path: Path) -> Path:
+    """Range and depth MAE per factor, the two methods side by side with their intervals."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(m["factors"])
+    x = np.arange(len(names))
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    for ax, key, unit in zip(axes, ("range_mae_km", "depth_mae_m"), ("km", "m")):
+        for j, (method, color) in enumerate(zip(METHODS, ("tab:blue", "tab:orange"))):
+            v = np.array([m["factors"][n][method][key] for n in names])
+            ci = np.array([m["factors"][n][method][f"{key}_ci95"] for n in names])
+            ax.bar(x + (j - 0.5) * 0.38, v, 0.38, yerr=np.abs(ci.T - v), capsize=2, color=color,
+                   label={"networks": "networks (cascade)", "mfp": "exhaustive MFP"}[method])
+        ax.set_ylabel(f"{key.split('_')[0]} MAE ({unit})")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend()
+    axes[1].set_xticks(x, names, rotation=30, ha="right")
+    axes[0].set_title("Mismatch suite: the same samples, the same question (95 % intervals)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,219 @@
+"""The mismatch suite: its draws (off the grid, seeded, each factor what it says), its strict reader,
+its bad input, the cascade's intervals and routing on crafted distributions, and the suite scored on
+the tiny bundle beside exhaustive MFP."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FEW = ("in-prior", "seabed", "ssp-summer", "ssp-winter", "range-dependent", "ship", "all")
+
+
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory):
+    from conftest import shared
+
+    from datagen.generation.mismatch import write_suite
+    return shared(tmp_path_factory, "mismatch", lambda folder: write_suite(
+        "tiny", folder / "suite", samples=64, seed=7, factors=FEW, progress=False)) / "suite"
+
+
+def test_draws_are_continuous_seeded_and_each_factor_changes_what_it_says(suite, tmp_path):
+    from datagen.dataset.suite import read_suite
+    from datagen.generation.mismatch import PRIOR, write_suite
+    from datagen.problem.grids import load_config
+    meta, factors = read_suite(suite)
+    grid = load_config("tiny").grid
+    assert set(factors) == set(FEW) and all(len(f.mag) == 64 for f in factors.values())
+    r = np.concatenate([f.range_m for f in factors.values()])
+    assert np.mean(np.isclose(r % 100, 0) | np.isclose(r % 100, 100)) < 0.01  # not on the 0.1 km label grid
+    envs = {name: info["environments"] for name, info in meta["factors"].items()}
+    for env in envs["in-prior"]:  # inside the grid's span of every parameter
+        assert grid.axes["water_depth_m"].min() <= env["water"]["depth"] <= grid.axes["water_depth_m"].max()
+        assert env["water"]["ssp"] == [list(p) for p in grid.fixed["ssp"]]
+    span = grid.axes["sediment_speed_m_s"]
+    seabed = [e["sediment"]["speed"] for e in envs["seabed"]] + [e["basement"]["density"] for e in envs["seabed"]]
+    assert any(not span.min() <= e["sediment"]["speed"] <= span.max() for e in envs["seabed"]) or \
+        any(e["basement"]["density"] != 1.8 for e in envs["seabed"]), seabed
+    summer = envs["ssp-summer"][0]["water"]["ssp"]
+    assert len(summer) == 3 and summer[0][1] == summer[1][1] > summer[2][1]  # mixed layer over a thermocline
+    winter = envs["ssp-winter"][0]["water"]["ssp"]
+    assert winter[1][1] > winter[0][1]
+    bathy = np.array(envs["range-dependent"][0]["bathymetry_m"])
+    assert len(bathy) == 11 and np.ptp(bathy[:, 1]) > 0
+    assert np.all(np.abs(np.diff(bathy[:, 1])) <= PRIOR["range-dependent"]["step_m"] + 1e-9)
+    assert np.isin(factors["ship"].ship_snr_db, PRIOR["snr_db"]).all() and np.isnan(factors["ship"].snr_db).all()
+    assert np.isin(factors["all"].snr_db, PRIOR["snr_db"]).all() and np.isnan(factors["in-prior"].snr_db).all()
+    # seeded: the same draws again, and another seed other draws
+    again = write_suite("tiny", tmp_path / "again", samples=64, seed=7, factors=("in-prior",), progress=False)
+    other = write_suite("tiny", tmp_path / "other", samples=64, seed=8, factors=("in-prior",), progress=False)
+    assert again["factors"]["in-prior"]["sha256"] == meta["factors"]["in-prior"]["sha256"]
+    assert other["factors"]["in-prior"]["sha256"] != meta["factors"]["in-prior"]["sha256"]
+
+
+def test_noise_is_at_its_snr_and_the_coloured_spectrum_falls():
+    from datagen.generation.mismatch import at_snr, coloured_noise
+    rng = np.random.default_rng(0)
+    f = np.linspace(100, 200, 101)
+    p = (rng.standard_normal((4000, 101)) + 1j * rng.standard_normal((4000, 101))).astype(np.complex64)
+    snr = rng.choice([5.0, 10.0, 20.0], 4000)
+    n = coloured_noise(p, snr, f, rng)
+    measured = 10 * np.log10(np.sum(np.abs(p) ** 2, 1) / np.sum(np.abs(n) ** 2, 1))
+    for s in (5.0, 10.0, 20.0):
+        assert abs(np.mean(measured[snr == s]) - s) < 0.3
+    fall = 10 * np.log10(np.mean(np.abs(n[:, -1]) ** 2) / np.mean(np.abs(n[:, 0]) ** 2))  # one octave
+    assert -9.5 < fall < -2.5 and abs(fall + 6) < 1.0  # the prior's 3-9 dB per octave, 6 on average
+    ship = at_snr(p, rng.standard_normal((4000, 101)) + 0j, snr)
+    np.testing.assert_allclose(10 * np.log10(np.sum(np.abs(p) ** 2, 1) / np.sum(np.abs(ship) ** 2, 1)), snr, atol=1e-4)
+
+
+def test_the_reader_refuses_a_changed_or_unknown_file(suite, tmp_path):
+    import shutil
+
+    from datagen.common.errors import ConfigError, ShardError
+    from datagen.dataset.suite import read_suite
+    bad = tmp_path / "bad"
+    shutil.copytree(suite, bad)
+    data = bytearray((bad / "seabed.npz").read_bytes())
+    data[-100] ^= 1
+    (bad / "seabed.npz").write_bytes(bytes(data))
+    with pytest.raises(ShardError, match="seabed.npz"):
+        read_suite(bad)
+    shutil.copy(suite / "seabed.npz", bad / "seabed.npz")
+    meta = json.loads((bad / "suite.json").read_text())
+    meta["factors"]["../../etc/passwd"] = meta["factors"].pop("seabed")  # never a path out of the suite
+    (bad / "suite.json").write_text(json.dumps(meta))
+    with pytest.raises(ShardError, match="is not one of"):
+        read_suite(bad)
+    with pytest.raises(ConfigError):
+        read_suite(tmp_path / "nowhere")
+
+
+@pytest.mark.parametrize("args, field", [(["--samples", "0"], "--samples"), (["--factors", "fog"], "--factors"),
+                                         (["--config", "nowhere.yaml"], "config"), ("existing", "--out")])
+def test_bad_input_is_one_line_and_writes_nothing(args, field, suite, tmp_path):
+    out = suite if args == "existing" else tmp_path / "s"
+    argv = ["--config", "tiny", "--out", str(out), "--samples", "32"] + ([] if args == "existing" else args)
+    before = sorted(p.name for p in suite.iterdir())
+    r = subprocess.run([sys.executable, "-m", "datagen", "mismatch", *argv], cwd=ROOT, capture_output=True, text=True)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}"), r.stderr
+    assert not (tmp_path / "s").exists() and sorted(p.name for p in suite.iterdir()) == before
+
+
+def test_intervals_run_edge_to_edge_over_the_quantile_classes():
+    from infer.cascade import credible
+    values = np.array([100.0, 200.0, 300.0, 400.0])
+    probs = np.array([[0, 1, 0, 0], [0.5, 0, 0, 0.5], [0.04, 0.9, 0.06, 0], [0.2, 0.2, 0.2, 0.2]])
+    got = credible(probs, values, 50.0)  # the last row does not sum to 1: normalized
+    np.testing.assert_array_equal(got, [[150, 250], [50, 450], [150, 350], [50, 450]])
+
+
+def test_routing_and_the_interval_mixture_on_crafted_logits(tiny_bundle):
+    """One batch whose crafted step-1 logits send its samples to all four intervals: each sample's
+    estimate comes from its own route's pair (a wrong selection fails), and its interval is of the
+    mixture over routes."""
+    from infer.cascade import Localizer, class_values
+    loc = Localizer(tiny_bundle)
+    n = 8
+    routes = np.arange(n) % 4
+    step1 = np.full((n, 4), -30.0)
+    step1[np.arange(n), routes] = 10.0
+    step1[1, 2] = 10.0 - np.log(3)  # sample 1 (route 1): a quarter of its belief on route 2
+    picks = {}  # model -> the class it answers for every sample: distinct per route
+    for c, pair in enumerate(loc.routes):
+        for spec in pair:
+            picks[spec.name] = (c * 3 + 1) % spec.n_classes
+
+    def logits(name, x):
+        if name == loc.step1.name:
+            return step1[:len(x)]
+        out = np.full((len(x), loc.specs[name].n_classes), -30.0)
+        out[:, picks[name]] = 10.0
+        return out
+
+    loc.logits = logits
+    est = loc.localize(np.random.default_rng(0).lognormal(size=(n, 101)))
+    assert est.interval.tolist() == routes.tolist()
+    for i, c in enumerate(routes):
+        rm, dm = loc.routes[c]
+        assert est.range_km[i] * 1e3 == pytest.approx(class_values(rm)[picks[rm.name]])
+        assert est.depth_m[i] == pytest.approx(class_values(dm)[picks[dm.name]])
+    r1, r2 = (class_values(loc.routes[c][0])[picks[loc.routes[c][0].name]] / 1e3 for c in (1, 2))
+    lo, hi = sorted((r1, r2))
+    half = loc.routes[0][0].step_m / 2e3
+    assert est.range_ci_km[1].tolist() == pytest.approx([lo - half, hi + half])  # both routes' classes
+    one = class_values(loc.routes[0][0])[picks[loc.routes[0][0].name]] / 1e3
+    assert est.range_ci_km[0].tolist() == pytest.approx([one - half, one + half])  # one route: its class's bin
+
+
+def test_the_suite_scores_both_methods_on_the_same_samples(suite, tiny_bundle, tiny_dataset, tmp_path):
+    out = tmp_path / "report"
+    r = subprocess.run([sys.executable, "-m", "infer", "evaluate", "--suite", "mismatch", "--mismatch", str(suite),
+                        "--models", str(tiny_bundle), "--data", str(tiny_dataset[0]), "--out", str(out)],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((out / "mismatch.json").read_text())
+    assert list(m["factors"]) == list(FEW) and m["replica_count"] > 0
+    for f in m["factors"].values():
+        assert f["samples"] == 64 and f["range_winner"] in ("networks", "mfp", "tie")
+        for method in ("networks", "mfp"):
+            s = f[method]
+            assert 0 <= s["step1_accuracy_percent"] <= 100 and 0 <= s["range_mae_km"] <= 19
+            lo, hi = s["range_mae_km_ci95"]
+            assert lo <= s["range_mae_km"] <= hi
+        lo, hi = f["range_mae_difference_km_ci95"]
+        assert lo <= f["networks"]["range_mae_km"] - f["mfp"]["range_mae_km"] + 1e-9 and \
+            f["networks"]["range_mae_km"] - f["mfp"]["range_mae_km"] <= hi + 1e-9
+        assert 0 <= f["coverage_90"]["range"]["percent"] <= 100 and f["coverage_90"]["range"]["mean_width"] > 0
+    table = (out / "mismatch.md").read_text()
+    assert all(f"| {name} | 64 |" in table for name in FEW)
+    assert (out / "mismatch.png").stat().st_size > 20_000
+    bad = subprocess.run([sys.executable, "-m", "infer", "evaluate", "--suite", "mismatch", "--models", str(tiny_bundle),
+                          "--data", str(tiny_dataset[0]), "--out", str(tmp_path / "x")], cwd=ROOT, capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: --mismatch") and not (tmp_path / "x").exists()
+
+
+def test_winner_needs_an_interval_that_excludes_zero():
+    from infer.mismatch import paired_interval, winner
+    rng = np.random.default_rng(0)
+    base = rng.normal(0, 1, 500)
+    assert winner(paired_interval(base * 0.5, base)) == "networks"
+    assert winner(paired_interval(base, base * 0.5)) == "mfp"
+    assert winner(paired_interval(base, -base)) == "tie"  # the same absolute errors
+
+
+def test_temperatures_fit_on_a_calibration_suite_and_a_stored_one_changes_the_intervals(suite, tiny_bundle, tmp_path):
+    import shutil
+
+    from datagen.common.errors import ConfigError
+    from infer.calibration import calibrate_bundle
+    from infer.cascade import Localizer
+    from train.bundle import read_bundle, write_entry
+    bundle = tmp_path / "runs"
+    shutil.copytree(tiny_bundle, bundle)
+    stats = calibrate_bundle(bundle, suite=suite, factor="in-prior")
+    models = read_bundle(bundle)
+    assert set(stats) == set(models) and all(s["set"].endswith("(in-prior)") and s["samples"] > 0 for s in stats.values())
+    assert all(models[n]["temperature"] == stats[n]["temperature"] for n in models)
+    assert all(s["nll_after"] <= s["nll_before"] + 1e-9 for s in stats.values())
+    loc = Localizer(bundle)
+    assert loc.calibrated_on["ResNet50-1"].endswith("(in-prior)")
+    with pytest.raises(ConfigError, match="--factor"):
+        calibrate_bundle(bundle, suite=suite, factor="noise")  # not in this suite
+    # a stored temperature changes the answer's uncertainty, not its argmax
+    x = np.random.default_rng(3).lognormal(size=(16, 101))
+    for name, e in models.items():
+        write_entry(bundle, {**e, "temperature": 1.0})
+    cold = Localizer(bundle).localize(x)
+    for name, e in read_bundle(bundle).items():
+        write_entry(bundle, {**e, "temperature": 8.0})
+    hot = Localizer(bundle).localize(x)
+    assert np.array_equal(cold.range_km, hot.range_km) and np.array_equal(cold.interval, hot.interval)
+    width = lambda e: np.diff(e.range_ci_km, axis=1).mean()  # noqa: E731
+    assert width(hot) > width(cold) and not np.allclose(cold.step1_probs, hot.step1_probs)
