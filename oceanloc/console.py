@@ -27,6 +27,8 @@ NOISE = tuple(re.compile(p) for p in (
     r"authentication_token_loader\.cc:\d+: Generated new authentication token",  # Ray's token, made once (README)
     # train.fit's ThroughputMonitor measures samples/s; FLOPs it would need a per-model count for, not kept
     r"When using the `ThroughputMonitor`, you need to define a `flops_per_batch`",
+    # loader.features: device: the module's batch hook is the one meant (train.classifier.DeviceFeatures)
+    r"You have overridden `on_after_batch_transfer` in `LightningModule` but have passed in a `LightningDataModule`",
 ))
 
 

@@ -50,13 +50,11 @@ class Classifier(L.LightningModule):
     def forward(self, x):
         return self.net(x)
 
-    def on_after_batch_transfer(self, batch, dataloader_idx):
-        # training batches come as magnitudes when features are computed here (train.data); the
-        # validation set comes as features
-        if self.hparams.get("features_on_device") and self.trainer.training:
-            x, y, ids = batch
-            return features_tensor(x), y, ids
-        return batch
+    @classmethod
+    def of(cls, features_on_device: bool = False, **kwargs) -> "Classifier":
+        """The module for a fit: DeviceFeatures where Eqs. 2-4 are computed on the device (a subclass,
+        so that the batch hook exists only where it is used)."""
+        return (DeviceFeatures if features_on_device else cls)(features_on_device=features_on_device, **kwargs)
 
     def training_step(self, batch, batch_idx):
         x, y, _ = batch
@@ -88,3 +86,14 @@ class Classifier(L.LightningModule):
         sched = torch.optim.lr_scheduler.LambdaLR(
             opt, lambda s: warmup_cosine(s, h.total_steps, warmup, h.min_lr_fraction))
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
+
+
+class DeviceFeatures(Classifier):
+    """Training batches come as magnitudes (train.data, features_on_device): Eqs. 2-4 here, on the
+    device; the validation set comes as features."""
+
+    def on_after_batch_transfer(self, batch, dataloader_idx):
+        if self.trainer.training:
+            x, y, ids = batch
+            return features_tensor(x), y, ids
+        return batch

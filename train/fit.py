@@ -297,9 +297,10 @@ def fit(run: dict, audit: str | None = None, launch: dict | None = None) -> dict
     data = ShardDataModule(run["ds"].root, spec.name, sched.batch_size, cfg.workers, cfg.buffer, cfg.open_shards,
                            cfg.errors, cfg.seed, Augment(cfg.snr_db, cfg.spectrum), cfg.val_batch_size,
                            features_on_device=cfg.features_on == "device")
-    module = Classifier(spec.to_dict(), cfg.architecture(), sched.lr, cfg.weight_decay, steps, cfg.warmup_fraction,
-                        cfg.min_lr_fraction, fused=on_gpu, label_smoothing=cfg.label_smoothing,
-                        features_on_device=cfg.features_on == "device")
+    module = Classifier.of(spec=spec.to_dict(), architecture=cfg.architecture(), lr=sched.lr,
+                           weight_decay=cfg.weight_decay, total_steps=steps, warmup_fraction=cfg.warmup_fraction,
+                           min_lr_fraction=cfg.min_lr_fraction, fused=on_gpu, label_smoothing=cfg.label_smoothing,
+                           features_on_device=cfg.features_on == "device")
     if on_gpu:
         # compiles forward in place: the parameters and the checkpoint's keys stay the network's own
         module.net.compile()
