@@ -95,7 +95,7 @@ def plot(rows: list[dict], fits: dict, path: Path) -> None:
                 end = f.get("predicted_passes") or p[-1, 0]
                 xs = np.logspace(np.log10(p[0, 0]), np.log10(max(end, p[-1, 0])), 50)
                 ax.loglog(xs, f["a"] * xs ** -f["b"], "-", color=color, lw=1,
-                          label=f"fit: {f['a']:.3g} x passes^-{f['b']:.2f}")
+                          label=f"fit: {f['a']:.3g} x passes^{-f['b']:.2f}")
         ax.axhline(targets[model], color="k", ls="--", lw=1, label=f"paper: {targets[model]:.3g}")
         ax.axvline(schedule[model], color="gray", ls=":", lw=1, label="paper's schedule")
         ax.set_xlabel("sample passes")

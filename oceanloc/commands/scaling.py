@@ -13,7 +13,7 @@ def run(args) -> int:
     result = scaling(args.runs, args.out)
     for model, by_width in result["fits"].items():
         for width, f in sorted(by_width.items(), key=lambda kv: int(kv[0])):
-            law = f"metric = {f['a']:.3g} x passes^-{f['b']:.3f}" if "b" in f else "no fit (fewer than two budgets)"
+            law = f"metric = {f['a']:.3g} x passes^{-f['b']:.3f}" if "b" in f else "no fit (fewer than two budgets)"
             pred = (f"; the paper's {f['target']:g} after ~{f['predicted_passes']:.2g} passes (a power law "
                     f"extrapolated beyond the runs)" if f.get("predicted_passes") else "")
             print(f"{model} width {width}: {f['runs']} runs, {law}{pred}")
