@@ -202,6 +202,9 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
         raise ConfigError("--data", str(data), f"a dataset with the evaluation sets {missing}")
     if not np.allclose(ds.freqs_hz, loc.freqs_hz):
         raise ConfigError("--data", str(data), "a dataset of the bundle's frequencies")
+    db = Dataset(replicas) if baseline and replicas else ds
+    if not np.allclose(db.freqs_hz, loc.freqs_hz):
+        raise ConfigError("--replicas", str(replicas), "a replica database at the bundle's frequencies")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     m = {"bundle": str(models), "data": str(data), "backend": backend}
@@ -221,7 +224,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     if baseline == "mfp":
         print("evaluate: matched-field baselines (infer.mfp)", file=sys.stderr, flush=True)
         sets = list(CASES) + (["case3-spectrum"] if "spectrum" in m else []) + snrs
-        m["baseline"] = mfp_tests(loc, ds, Dataset(replicas) if replicas else ds, sets, focalize_n)
+        m["baseline"] = mfp_tests(loc, ds, db, sets, focalize_n)
     m["calibration"] = stored_scores(loc, ds)
     m["figures"] = draw_all(m, out)
     write_json(out / "metrics.json", m)

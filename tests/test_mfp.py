@@ -102,3 +102,17 @@ def test_focalization_starts_from_a_match_on_the_bounds():
     mag = np.abs(np.random.default_rng(1).standard_normal(101)) + 0.1
     f = focalize(mag, space, x0=x0, seed=0, popsize=2, maxiter=1)
     assert f.evaluations > 0 and 0 <= f.phi <= 1
+
+
+def test_replicas_at_other_frequencies_are_refused_before_any_work(tiny_bundle, copy_dataset, tiny_dataset, tmp_path):
+    import pytest
+
+    from datagen.common.errors import ConfigError
+    from infer.evaluate import evaluate
+    other = copy_dataset()
+    info = json.loads((other / "dataset.json").read_text())
+    info["freqs_hz"] = [f + 0.5 for f in info["freqs_hz"]]
+    (other / "dataset.json").write_text(json.dumps(info))
+    with pytest.raises(ConfigError, match="--replicas"):
+        evaluate(tiny_bundle, tiny_dataset[0], tmp_path / "report", baseline="mfp", replicas=other, focalize_n=0)
+    assert not (tmp_path / "report").exists()
