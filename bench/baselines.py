@@ -62,7 +62,7 @@ def baselines(localizer, focalize_n: int, calls: int = 20) -> dict:
     space = Space.of_config(config)
     fo = []
     for i in range(min(focalize_n, len(mags))):
-        f = focalize(mags[i], space, x0=space.start(found, i), seed=i)
+        f = focalize(mags[i], space, x0=space.start(found, i), seed=i, ssp=space.start_ssp(found, i))
         fo.append({"range_km": r[i] / 1e3, "seconds": round(f.seconds, 1), "evaluations": f.evaluations,
                    "phi": round(f.phi, 5), "range_error_km": round(abs(f.range_m - r[i]) / 1e3, 3),
                    "depth_error_m": round(abs(f.depth_m - SAMPLE_DEPTH_M), 2)})

@@ -13,6 +13,11 @@ The track arm (datagen.physics.track): the same replica (101 f x 30 depths x 191
 range-dependent track, a grid environment's seabed under a bathymetry from 68 m at the receiver to
 73 m at 20 km, refined by the node rule; its time against its node count x one range-independent
 solve of the same band, the two timed alternately, track by track.
+
+The profile arm (configs/paper-ssp.yaml, datagen.problem.profiles): the same seabeds as the
+sampled grid environments, each under its own drawn thermocline-family profile, against the same
+seabed under paper.yaml's isovelocity column, the two alternated environment by environment: what a
+refracting column costs the engine (its Magnus sublayers) and how many more modes it traps.
 """
 import os
 
@@ -92,6 +97,22 @@ def track_arm(envs) -> dict:
             "track_over_nodes_x_solve": round(float(np.median(ratios)), 2)}
 
 
+def profile_arm(indices) -> dict:
+    """Engine ms per environment and modes at 200 Hz, drawn profiles against isovelocity, same seabeds."""
+    grids = {"isovelocity": load_config("paper").grid, "drawn": load_config("paper-ssp").grid}
+    ms = {k: [] for k in grids}
+    modes = {k: [] for k in grids}
+    for i in indices:
+        for name, grid in grids.items():
+            env = grid.environment(int(i))
+            ms[name].append(1e3 * sum(timed_job(engine_spectra, env)))
+            modes[name].append(int(solve(env, [200.0]).valid().sum()))
+    ratio = np.array(ms["drawn"]) / np.array(ms["isovelocity"])
+    return {"envs": len(indices), **{f"{k}_ms_per_env_core": round(float(np.median(v)), 2) for k, v in ms.items()},
+            "drawn_over_isovelocity": round(float(np.median(ratio)), 2),
+            **{f"{k}_modes_at_200_hz": round(float(np.mean(v)), 1) for k, v in modes.items()}}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--envs", type=int, default=24, help="grid environments timed (default 24)")
@@ -108,7 +129,8 @@ def main(argv=None) -> int:
 
     grid = load_config("paper").grid
     rng = np.random.default_rng(SEED)
-    envs = [grid.environment(int(i)) for i in rng.choice(len(grid), n_envs + 1, replace=False)]
+    indices = rng.choice(len(grid), n_envs + 1, replace=False)
+    envs = [grid.environment(int(i)) for i in indices]
     fields = {"engine": engine_spectra, "pykrak": pykrak_spectra}
     po.warm_up(envs[0])  # pykrak's numba compile, including paths a first environment may not take
     for field in fields.values():  # warm-up: caches, first-touch allocations
@@ -120,6 +142,7 @@ def main(argv=None) -> int:
         for name, field in fields.items():
             sec[name].append(timed_job(field, env))
     track = track_arm(envs[1:1 + max(1, 1 if args.quick else args.tracks)])
+    profiles = profile_arm(indices[1:])
     ms = {name: 1e3 * np.array(s) for name, s in sec.items()}  # (envs, 2)
     total = {name: m.sum(1) for name, m in ms.items()}
     result = {
@@ -134,6 +157,7 @@ def main(argv=None) -> int:
         "pykrak_field_ms": round(float(np.median(ms["pykrak"][:, 0])), 2),
         "features_ms": round(float(np.median(np.r_[ms["engine"][:, 1], ms["pykrak"][:, 1]])), 2),
         "track": track,
+        "profiles": profiles,
         "envs": n_envs,
         "freqs": FREQS_HZ.size, "source_depths": SOURCE_DEPTHS_M.size, "ranges": RANGES_M.size,
         "pykrak_points_per_wavelength": po.KRAKEN_DEFAULT_PPW,

@@ -170,7 +170,8 @@ def mfp_tests(loc, ds, replicas, sets: list[str], focalize_n: int) -> dict:
             if key == "step1" and set_name in CASES:
                 for k in np.unique(np.linspace(0, len(r) - 1, focalize_n + 2)[1:-1].round().astype(int)):
                     print(f"evaluate: focalized MFP, {set_name} at {r[k] / 1e3:.1f} km", file=sys.stderr, flush=True)
-                    f = focalize(mag[k], space, x0=space.start(found, j + k), seed=int(k))
+                    f = focalize(mag[k], space, x0=space.start(found, j + k), seed=int(k),
+                                  ssp=space.start_ssp(found, j + k))
                     fo.setdefault(set_name, []).append({"range_km": r[k] / 1e3, "depth_m": float(z[k]),
                                                         "range_pred_km": f.range_m / 1e3, "depth_pred_m": f.depth_m,
                                                         "phi": f.phi, "evaluations": f.evaluations, "seconds": f.seconds})

@@ -30,6 +30,7 @@ from datagen.common.errors import ConfigError
 from datagen.common.progress import Throttle
 from datagen.problem.features import N_F, features
 from datagen.problem.grids import GRID_PARAMETERS, EnvironmentGrid
+from datagen.problem.profiles import ProfilePrior
 
 ENV_FIELDS = tuple(name for _, _, name in GRID_PARAMETERS)
 #: the ten parameters SAGA searched (Sec. IV), in the order of the search vector
@@ -132,7 +133,9 @@ class Space:
         """From a dataset's dataset.json (datagen.dataset.manifest.read_dataset)."""
         from datagen.physics.environment import Environment
         envs = tuple(Environment.from_dict(e) for e in info["eval_environments"].values())
-        return cls(EnvironmentGrid(info["grid_axes"], info["fixed"]), envs, np.asarray(info["freqs_hz"]),
+        prior = info.get("ssp_prior")
+        grid = EnvironmentGrid(info["grid_axes"], info["fixed"], prior and ProfilePrior.from_dict(prior, "ssp_prior"))
+        return cls(grid, envs, np.asarray(info["freqs_hz"]),
                    np.asarray(info["ranges_m"]), np.asarray(info["source_depths_m"]))
 
     def bounds(self) -> list[tuple[float, float]]:
@@ -150,6 +153,11 @@ class Space:
         """The search vector of sample i's best exhaustive replica (a start for `focalize`)."""
         params = self.grid.parameters(int(matches.env[i]))
         return np.array([params[n] for n in ENV_FIELDS] + [matches.range_m[i], matches.depth_m[i]])
+
+    def start_ssp(self, matches: Matches, i: int) -> tuple:
+        """The water column of sample i's best exhaustive replica: what focalization holds fixed
+        (the grid's shared profile, or that replica's own draw where the grid varies profiles)."""
+        return self.grid.environment(int(matches.env[i])).ssp
 
 
 def replica(theta, fixed: dict, freqs_hz, n_f: int = N_F) -> np.ndarray | None:
@@ -183,15 +191,16 @@ class Focalization:
 
 
 def focalize(mag, space: Space, bounds=None, x0=None, seed: int = 0, popsize: int = 15, maxiter: int = 60,
-             tol: float = 0.01, n_f: int = N_F) -> Focalization:
+             tol: float = 0.01, n_f: int = N_F, ssp=None) -> Focalization:
     """Focalized MFP of one sample (magnitudes (F,) at space.freqs_hz): minimize Eq. 14 over PARAMETERS
-    within `bounds` (default space.bounds()), starting from x0 (a PARAMETERS vector) if given."""
+    within `bounds` (default space.bounds()), starting from x0 (a PARAMETERS vector) if given, with
+    the water column `ssp` (default the grid's shared one; Space.start_ssp: the start's own)."""
     from scipy.optimize import differential_evolution
     p = unit_rows(features(np.asarray(mag), n_f))
     if p.shape != (len(space.freqs_hz),):
         raise ConfigError("sample shape", p.shape, f"({len(space.freqs_hz)},): one spectrum at the search's frequencies")
     bounds = space.bounds() if bounds is None else list(bounds)
-    fixed, freqs = space.grid.fixed, space.freqs_hz
+    fixed, freqs = space.grid.fixed if ssp is None else {**space.grid.fixed, "ssp": ssp}, space.freqs_hz
 
     def objective(theta):
         q = replica(theta, fixed, freqs, n_f)

@@ -260,7 +260,7 @@ def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: i
                                "seconds_per_pulse": ex.seconds / len(mags), "replicas": ex.replicas}
         pick = np.unique(np.linspace(0, len(mags) - 1, focalize_n).round().astype(int)) if focalize_n else []
         if len(pick):
-            fo = [focalize(mags[i], space, x0=space.start(ex, i), seed=i) for i in pick]
+            fo = [focalize(mags[i], space, x0=space.start(ex, i), seed=i, ssp=space.start_ssp(ex, i)) for i in pick]
             m["mfp_focalized"] = {**scores(np.array([f.range_m for f in fo]) / 1e3, np.array([f.depth_m for f in fo]),
                                            truth, idx[keep][pick]),
                                   "seconds_per_pulse": float(np.mean([f.seconds for f in fo])),

@@ -47,7 +47,17 @@ def special_environments():
         "thermocline-random": rnd[0].replace(ssp=THERMOCLINE),
         "deep-ssp-cut": rnd[1].replace(water_depth_m=68.7, ssp=DEEP_SSP),
         "short-ssp-held": BASELINE.replace(water_depth_m=72.3, ssp=((0.0, 1490.0), (30.0, 1482.0))),
+        **prior_environments(3, SEED + 2),
     }
+
+
+def prior_environments(n, seed):
+    """Environments of the profile-varied training grid (configs/paper-ssp.yaml): drawn columns over
+    Table 2 seabeds, what the -ssp datasets are made of."""
+    from datagen.problem.grids import load_config
+    grid = load_config("paper-ssp").grid
+    picks = np.random.default_rng(seed).choice(len(grid), n, replace=False)
+    return {f"ssp-prior-{int(i)}": grid.environment(int(i)) for i in picks}
 
 
 ENVS = {**special_environments(), **{f"random{i:03d}": e for i, e in enumerate(random_environments(N_RANDOM, SEED))}}

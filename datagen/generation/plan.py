@@ -124,6 +124,8 @@ class Plan:
             "grid_axes": {k: v.tolist() for k, v in c.grid.axes.items()},
             # the shared water column and the evaluation environments: a resume must not mix physics
             "fixed": {k: ([list(p) for p in v] if k == "ssp" else v) for k, v in c.grid.fixed.items()},
+            # a drawn profile per environment: the prior and its seed make every draw again
+            **({"ssp_prior": c.grid.profiles.to_dict()} if c.grid.profiles else {}),
             "eval_environments": {"validation": c.validation.to_dict(),
                                   **{name: e.to_dict() for name, e in c.test_cases.items()}},
             "eval_sets": [s.layout(len(c.freqs_hz)) for s in eval_sets(c, self.settings)],

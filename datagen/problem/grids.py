@@ -6,11 +6,14 @@ uniformly spaced values from lower to upper inclusive, count 1 meaning lower == 
     base: paper.yaml          # optional: start from this file (relative path) and replace whole top-level keys
     n_environments: 139392    # must equal the product of the grid counts
     water: {ssp: [[0, 1480], [73, 1480]], density: 1.0, attenuation: 0.0}   # shared by every environment
+                              # (with grid.water.ssp: by the validation and test environments only)
     receiver_height: 0.2      # m above the bottom, shared
     grid:                     # Table 2 training set: one triple per parameter
       water: {depth: [68, 73, 11]}
       sediment: {thickness: [...], speed: [...], density: [...], attenuation: [...]}
       basement: {speed: [...], density: [...], attenuation: [...]}
+                              # optional grid.water.ssp: a profile prior, one profile drawn per
+                              # environment in place of water.ssp (datagen.problem.profiles)
     positions: {freqs_hz: [100, 200, 101], source_depths_m: [2, 60, 30], ranges_km: [1, 20, 191]}
     validation: {water: {depth: 69}, sediment: {...}, basement: {...}}    # one environment
     test_cases: {case1: {...}, ...}                                       # named environments
@@ -38,6 +41,7 @@ from datagen.common.config_files import read_yaml, resolve_config
 from datagen.common.errors import ConfigError, check_keys
 from datagen.physics.environment import Environment
 from datagen.problem.labels import ModelSpec, step2_models
+from datagen.problem.profiles import ProfilePrior, profile
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -68,11 +72,14 @@ _OPTIONAL = ("base", "generate")
 
 class EnvironmentGrid:
     """The Cartesian product of one value axis per grid parameter; `fixed` holds the shared
-    Environment fields (ssp, water_density_g_cm3, water_attenuation_db_wl, receiver_height_m)."""
+    Environment fields (ssp, water_density_g_cm3, water_attenuation_db_wl, receiver_height_m).
+    With a profile prior (datagen.problem.profiles) each environment's ssp is its own draw instead
+    of fixed["ssp"], and its parameters carry the draw's (ssp_* columns)."""
 
-    def __init__(self, axes: Mapping[str, np.ndarray], fixed: Mapping):
+    def __init__(self, axes: Mapping[str, np.ndarray], fixed: Mapping, profiles: ProfilePrior | None = None):
         self.axes = {name: _frozen(np.array(axes[name], float)) for _, _, name in GRID_PARAMETERS}
         self.fixed = dict(fixed)
+        self.profiles = profiles
         self.names = tuple(self.axes)
         self.shape = tuple(len(a) for a in self.axes.values())
 
@@ -80,19 +87,23 @@ class EnvironmentGrid:
         return int(np.prod(self.shape))
 
     def parameters(self, i: int) -> dict[str, float]:
-        """Environment field -> value of environment i."""
+        """Environment field -> value of environment i (and its profile's parameters, if drawn)."""
         if not (isinstance(i, (int, np.integer)) and 0 <= i < len(self)):
             raise ConfigError("environment index", i, f"an integer in [0, {len(self) - 1}]")
         idx = np.unravel_index(int(i), self.shape)
-        return {name: float(self.axes[name][j]) for name, j in zip(self.names, idx)}
+        params = {name: float(self.axes[name][j]) for name, j in zip(self.names, idx)}
+        return {**params, **self.profiles.draw(int(i))} if self.profiles else params
 
     def environment(self, i: int) -> Environment:
-        return Environment(**self.parameters(i), **self.fixed)
+        params = self.parameters(i)
+        fixed = {**self.fixed, "ssp": profile(params)} if self.profiles else self.fixed
+        return Environment(**{n: params[n] for n in self.names}, **fixed)
 
     def table(self) -> dict[str, np.ndarray]:
-        """Environment field -> value of every environment (float64, length len(self), index order)."""
+        """Environment field (and ssp_* column) -> value of every environment (float64, index order)."""
         idx = np.unravel_index(np.arange(len(self)), self.shape)
-        return {name: self.axes[name][j] for name, j in zip(self.names, idx)}
+        table = {name: self.axes[name][j] for name, j in zip(self.names, idx)}
+        return {**table, **self.profiles.table(len(self))} if self.profiles else table
 
     def index_of(self, params):
         """Inverse of `parameters`: a mapping (or an Environment) with a value for every grid
@@ -228,8 +239,13 @@ def _grid(raw, shared: dict) -> EnvironmentGrid:
     check_keys("grid", raw, ("water", "sediment", "basement"))
     axes = {}
     for section, key, name in GRID_PARAMETERS:
-        check_keys(f"grid.{section}", raw[section], [k for s, k, _ in GRID_PARAMETERS if s == section])
+        optional = ("ssp",) if section == "water" else ()
+        check_keys(f"grid.{section}", raw[section], [k for s, k, _ in GRID_PARAMETERS if s == section], optional)
         axes[name] = uniform(f"grid.{section}.{key}", raw[section][key])
+    profiles = None
+    if "ssp" in raw["water"]:
+        profiles = ProfilePrior.from_dict(raw["water"]["ssp"], "grid.water.ssp",
+                                          floor_m_s=float(axes["sediment_speed_m_s"][0]))
 
     def corner(c: int) -> Environment:
         layout = {}
@@ -241,7 +257,7 @@ def _grid(raw, shared: dict) -> EnvironmentGrid:
     low, _ = corner(0), corner(-1)
     fixed = {"ssp": low.ssp, "water_density_g_cm3": low.water_density_g_cm3,
              "water_attenuation_db_wl": low.water_attenuation_db_wl, "receiver_height_m": low.receiver_height_m}
-    return EnvironmentGrid(axes, fixed)
+    return EnvironmentGrid(axes, fixed, profiles)
 
 
 def _models(labels, rows) -> tuple[ModelSpec, ...]:
