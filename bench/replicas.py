@@ -106,7 +106,7 @@ def profile_arm(indices) -> dict:
         for name, grid in grids.items():
             env = grid.environment(int(i))
             ms[name].append(1e3 * sum(timed_job(engine_spectra, env)))
-            modes[name].append(int(solve(env, [200.0]).valid().sum()))
+            modes[name].append(int(solve(env, [200.0]).count[0]))
     ratio = np.array(ms["drawn"]) / np.array(ms["isovelocity"])
     return {"envs": len(indices), **{f"{k}_ms_per_env_core": round(float(np.median(v)), 2) for k, v in ms.items()},
             "drawn_over_isovelocity": round(float(np.median(ratio)), 2),

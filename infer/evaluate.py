@@ -58,11 +58,16 @@ def wilson(k: int, n: int, level: float = CONFIDENCE) -> list[float]:
     return [100 * float(ci.low), 100 * float(ci.high)]
 
 
-def mae_interval(errors, level: float = CONFIDENCE) -> list[float]:
-    """Percentile-bootstrap interval of the mean of |errors| (samples resampled with replacement)."""
-    e = np.abs(np.asarray(errors, float))
-    means = e[np.random.default_rng(0).integers(0, len(e), (BOOTSTRAP, len(e)))].mean(1)
+def mean_interval(values, level: float = CONFIDENCE, seed: int = 0) -> list[float]:
+    """Percentile-bootstrap interval of the mean of values (samples resampled with replacement)."""
+    v = np.asarray(values, float)
+    means = v[np.random.default_rng(seed).integers(0, len(v), (BOOTSTRAP, len(v)))].mean(1)
     return [float(np.quantile(means, (1 - level) / 2)), float(np.quantile(means, (1 + level) / 2))]
+
+
+def mae_interval(errors, level: float = CONFIDENCE) -> list[float]:
+    """Percentile-bootstrap interval of the mean of |errors|."""
+    return mean_interval(np.abs(np.asarray(errors, float)), level)
 
 
 def model_test(spec, probs, n_f: int, dataset, set_name: str) -> dict:
@@ -99,21 +104,28 @@ def step_tests(loc, dataset, set_name: str) -> dict:
     return out
 
 
-def model_tests(bundle, name: str, dataset, sets) -> dict:
-    """A finished model of a bundle alone (no cascade, no step-1 model needed) on model_test of each set."""
+def alone(bundle, name: str):
+    """(spec, probs, n_f) of a bundle's finished model alone: probs maps features (N, F) to class
+    probabilities (no cascade, no step-1 model needed)."""
     import torch
 
     from infer.calibration import softmax
     from train.bundle import finished, load_network, spec_of
     entry = finished(bundle, name)
     spec, net = spec_of(entry), load_network(bundle, name)
-    if (spec.task if spec.task == "interval" else spec.name) not in TESTED_ALONE:
-        raise ConfigError("model", name, f"a model the paper tests alone: ResNet50-1, {RANGE_MODEL} or {DEPTH_MODEL}")
 
     def probs(x):
         with torch.no_grad():
             return softmax(net(torch.from_numpy(np.ascontiguousarray(x, np.float32))).float().numpy())
-    return {s: model_test(spec, probs, entry["features"]["n_f"], dataset, s) for s in sets}
+    return spec, probs, entry["features"]["n_f"]
+
+
+def model_tests(bundle, name: str, dataset, sets) -> dict:
+    """A finished model of a bundle alone on model_test of each set."""
+    spec, probs, n_f = alone(bundle, name)
+    if (spec.task if spec.task == "interval" else spec.name) not in TESTED_ALONE:
+        raise ConfigError("model", name, f"a model the paper tests alone: ResNet50-1, {RANGE_MODEL} or {DEPTH_MODEL}")
+    return {s: model_test(spec, probs, n_f, dataset, s) for s in sets}
 
 
 def cascade_test(loc, dataset, set_name: str) -> dict:

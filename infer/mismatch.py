@@ -29,16 +29,14 @@ import numpy as np
 
 from datagen.common.errors import ConfigError
 from datagen.common.files import write_json, write_text
-from infer.evaluate import BOOTSTRAP, CONFIDENCE, mae_interval, wilson
+from infer.evaluate import CONFIDENCE, mae_interval, mean_interval, wilson
 
 METHODS = ("networks", "mfp")
 
 
 def paired_interval(a, b, level: float = CONFIDENCE) -> list[float]:
     """Percentile-bootstrap interval of mean |a| - mean |b| over the same resampled samples."""
-    d = np.abs(np.asarray(a, float)) - np.abs(np.asarray(b, float))
-    means = d[np.random.default_rng(1).integers(0, len(d), (BOOTSTRAP, len(d)))].mean(1)
-    return [float(np.quantile(means, (1 - level) / 2)), float(np.quantile(means, (1 + level) / 2))]
+    return mean_interval(np.abs(np.asarray(a, float)) - np.abs(np.asarray(b, float)), level, seed=1)
 
 
 def winner(interval: list[float]) -> str:
@@ -68,7 +66,7 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     from datagen.problem.labels import label
     from infer.cascade import Localizer
     from infer.mfp import exhaustive
-    suite, factors = read_suite(suite_dir)
+    suite, factors = read_suite(suite_dir, "--mismatch")
     loc = Localizer(models, backend)
     if not np.allclose(suite["freqs_hz"], loc.freqs_hz):
         raise ConfigError("--mismatch", str(suite_dir), "a suite at the bundle's frequencies")
@@ -110,6 +108,72 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     write_text(out / "mismatch.md", markdown(m))
     print(f"evaluate: {out / 'mismatch.json'}, {out / 'mismatch.md'}, {out / 'mismatch.png'}", file=sys.stderr)
     return m
+
+
+def alone_suite(bundle, name: str, suite_dir) -> dict:
+    """One finished model of a bundle alone on each factor of a suite (`oceanloc sweep --mismatch`):
+    ResNet50-1's step-1 accuracy (Eq. 9) over all of a factor's samples, a range or depth model's MAE
+    (Eq. 10: its class value against the continuous truth) over the samples inside its interval. Per
+    factor the figure with its interval, and per sample its environment and what it got (`correct`,
+    or the signed `error`), for figures against a factor's parameters."""
+    from datagen.dataset.suite import read_suite
+    from datagen.problem.features import features
+    from datagen.problem.labels import in_interval, label
+    from infer.cascade import class_values
+    from infer.evaluate import alone
+    _, factors = read_suite(suite_dir, "--mismatch")
+    spec, probs, n_f = alone(bundle, name)
+    out = {}
+    for fname, f in factors.items():
+        keep = in_interval(spec, f.range_m)
+        if not keep.any():
+            out[fname] = {"samples": 0}
+            continue
+        p = probs(features(f.mag[keep], n_f))
+        if spec.task == "interval":
+            right = p.argmax(1) == label(spec, f.range_m[keep])
+            out[fname] = {"samples": int(keep.sum()), "step1_accuracy_percent": 100 * float(right.mean()),
+                          "step1_accuracy_ci95": wilson(int(right.sum()), len(right)),
+                          "env": f.env[keep].tolist(), "correct": right.tolist()}
+            continue
+        true, scale, key = ((f.range_m[keep], 1e-3, "range_mae_km") if spec.task == "range"
+                            else (f.depth_m[keep], 1.0, "depth_mae_m"))
+        err = (class_values(spec)[p.argmax(1)] - true) * scale
+        out[fname] = {"samples": int(keep.sum()), key: float(np.abs(err).mean()), f"{key}_ci95": mae_interval(err),
+                      "env": f.env[keep].tolist(), "error": err.tolist()}
+    return out
+
+
+def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
+    """The exhaustive search over DATA's training replicas alone on each factor, asked what
+    alone_suite asks the networks: the step-1 interval its range falls in (over 1-20 km and every
+    depth), and its range and depth; per factor with intervals, per sample as alone_suite gives."""
+    from datagen.dataset.dataset import Dataset
+    from datagen.dataset.suite import read_suite
+    from datagen.problem.features import N_F
+    from datagen.problem.labels import label
+    from infer.mfp import exhaustive
+    _, factors = read_suite(suite_dir, "--mismatch")
+    db = Dataset(data)
+    step1 = next(s for s in db.models.values() if s.task == "interval")
+    names = list(factors)
+    mags = np.concatenate([factors[f].mag for f in names])
+    print(f"mfp: exhaustive search over {db.root}'s replicas for {len(mags):,} suite samples", file=sys.stderr, flush=True)
+    found = exhaustive(db, mags, n_f or N_F)
+    out = {"replicas": str(db.root), "replica_count": found.replicas, "seconds_per_sample_batched": found.seconds / len(mags)}
+    i = 0
+    for fname in names:
+        f = factors[fname]
+        s = slice(i, i + len(f.mag))
+        i += len(f.mag)
+        right = label(step1, np.clip(found.range_m[s], *step1.interval_m)) == label(step1, f.range_m)
+        r_err, z_err = (found.range_m[s] - f.range_m) / 1e3, found.depth_m[s] - f.depth_m
+        out[fname] = {"samples": len(f.mag), "step1_accuracy_percent": 100 * float(right.mean()),
+                      "step1_accuracy_ci95": wilson(int(right.sum()), len(right)),
+                      "range_mae_km": float(np.abs(r_err).mean()), "range_mae_km_ci95": mae_interval(r_err),
+                      "depth_mae_m": float(np.abs(z_err).mean()), "depth_mae_m_ci95": mae_interval(z_err),
+                      "env": f.env.tolist(), "correct": right.tolist(), "range_error": r_err.tolist()}
+    return out
 
 
 def _ci(v: list[float], fmt: str) -> str:

@@ -17,6 +17,12 @@ process, then scored: best val_loss and its step, the last validation's accuracy
 validation environment, what a recipe is chosen on), and infer.evaluate.model_tests on cases 1-4
 (what is reported, not chosen on). A finished variant's OUT/<variant>/<model>/sweep.json is kept and
 not retrained. Writes OUT/sweep.csv and OUT/sweep.md.
+
+With --mismatch SUITE (`python -m datagen mismatch`) every model is also scored alone on each of the
+suite's factors (infer.mismatch.alone_suite: step-1 accuracy, or the range or depth MAE inside its
+interval, with intervals; one column per factor) and the exhaustive search over DATA's replicas on
+the same samples, once per sweep (infer.mismatch.mfp_suite, OUT/mfp-mismatch.json): so two sweeps on
+two datasets (isovelocity and drawn profiles, say) compare networks and search under the same suite.
 """
 from __future__ import annotations
 
@@ -91,13 +97,20 @@ def write_configs(sweep: Sweep, out) -> dict:
     return cfgs
 
 
-def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None) -> list[dict]:
+MFP_RESULT = "mfp-mismatch.json"
+
+
+def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None,
+              mismatch=None) -> list[dict]:
     """Train and score every variant's models (those not finished already), or the variants named in
-    `only`; returns the table's rows."""
+    `only`, and with `mismatch` (a suite directory) score them and the search on it; returns the
+    table's rows."""
     from datagen.dataset.dataset import Dataset
+    from datagen.dataset.suite import read_suite
     from train.fit import prepare
     from train.fit_all import fit_argv
     ds = Dataset(data)
+    suite = read_suite(mismatch, "--mismatch")[0] if mismatch else None  # a bad suite is refused before any training
     names = [m["name"] for m in ds.info["models"]]
     unknown = [m for m in sweep.models if m not in names]
     if unknown:
@@ -120,9 +133,29 @@ def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[
                 print(f"sweep: {variant} {model} failed (exit {r.returncode}); rerun to resume it", file=sys.stderr)
                 raise SystemExit(r.returncode)
             write_json(result, score(run, Path(out) / variant, model, ds, time.perf_counter() - t0))
-        rows.append({"variant": variant, **json.loads(result.read_text())})
+        row = json.loads(result.read_text())
+        if suite is not None and row.get("mismatch", {}).get("suite") != suite_id(suite):
+            from infer.mismatch import alone_suite
+            row["mismatch"] = {"suite": suite_id(suite), "factors": alone_suite(Path(out) / variant, model, mismatch)}
+            write_json(result, row)
+        rows.append({"variant": variant, **row})
+    if suite is not None:
+        mfp = Path(out) / MFP_RESULT
+        if not mfp.is_file() or json.loads(mfp.read_text()).get("suite") != suite_id(suite):
+            from infer.mismatch import mfp_suite
+            write_json(mfp, {"suite": suite_id(suite), "data": str(data), "factors": mfp_suite(data, mismatch)})
     write_table(rows, out)
     return rows
+
+
+def suite_id(suite: dict) -> dict:
+    """What names a suite's samples: its seed and every factor's sha256."""
+    return {"seed": suite["seed"], "sha256": {k: v["sha256"] for k, v in suite["factors"].items()}}
+
+
+def headline(scores: dict) -> float | str:
+    """A factor's one number for the table: accuracy (%) or MAE (km, m); '' with no sample."""
+    return next((v for k, v in scores.items() if k.endswith(("_percent", "_km", "_m"))), "")
 
 
 def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
@@ -144,7 +177,10 @@ def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
 
 
 def write_table(rows: list[dict], out) -> None:
-    """OUT/sweep.csv (every column) and OUT/sweep.md (the table to read)."""
+    """OUT/sweep.csv (every column) and OUT/sweep.md (the table to read); a model's mismatch scores
+    are one column per factor (mm:<factor>), its per-sample results only in its sweep.json."""
+    rows = [{**{k: v for k, v in r.items() if k != "mismatch"},
+             **{f"mm:{f}": headline(v) for f, v in r.get("mismatch", {}).get("factors", {}).items()}} for r in rows]
     cols = list(dict.fromkeys(k for r in rows for k in r))
     buf = io.StringIO()
     w = csv.DictWriter(buf, cols)

@@ -100,6 +100,18 @@ def tiny_bundle(tiny_dataset, tmp_path_factory):
     return shared(tmp_path_factory, "bundle", build) / "runs"
 
 
+#: the factors of the tiny mismatch suite: one of each kind of draw (seabed, profile, track, noise)
+SUITE_FACTORS = ("in-prior", "seabed", "ssp-summer", "ssp-winter", "range-dependent", "ship", "all")
+
+
+@pytest.fixture(scope="session")
+def tiny_suite(tmp_path_factory):
+    """A mismatch suite of the tiny grid, 64 samples per factor (datagen.generation.mismatch)."""
+    from datagen.generation.mismatch import write_suite
+    return shared(tmp_path_factory, "mismatch", lambda folder: write_suite(
+        "tiny", folder / "suite", samples=64, seed=7, factors=SUITE_FACTORS, progress=False)) / "suite"
+
+
 @pytest.fixture
 def copy_dataset(tiny_dataset, tmp_path):
     def make():

@@ -8,18 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SUITE_FACTORS as FEW
 
 ROOT = Path(__file__).resolve().parent.parent
-FEW = ("in-prior", "seabed", "ssp-summer", "ssp-winter", "range-dependent", "ship", "all")
 
 
-@pytest.fixture(scope="module")
-def suite(tmp_path_factory):
-    from conftest import shared
-
-    from datagen.generation.mismatch import write_suite
-    return shared(tmp_path_factory, "mismatch", lambda folder: write_suite(
-        "tiny", folder / "suite", samples=64, seed=7, factors=FEW, progress=False)) / "suite"
+@pytest.fixture
+def suite(tiny_suite):
+    return tiny_suite
 
 
 def test_draws_are_continuous_seeded_and_each_factor_changes_what_it_says(suite, tmp_path):

@@ -111,7 +111,11 @@ def test_plan_figures_are_the_benchmarks_and_plan_runs_no_engine(monkeypatch):
 
     results = ROOT / "bench" / "results"
     assert plan_module.ENGINE_MS_PER_ENV == json.loads((results / "replicas.json").read_text())["engine_ms_per_env_core"]
-    assert plan_module.RAY_CORE_MS_PER_ENV == json.loads((results / "generate.json").read_text())["ray_core_ms_per_env"]
+    generate = json.loads((results / "generate.json").read_text())
+    assert plan_module.RAY_CORE_MS_PER_ENV == generate["ray_core_ms_per_env"]
+    assert plan_module.RAY_ENGINE_MS_PER_ENV == generate["engine_ms_per_env"]
+    replicas = json.loads((results / "replicas.json").read_text())
+    assert plan_module.PROFILE_COST == replicas["profiles"]["drawn_over_isovelocity"]
 
     def refuse(*a, **k):
         raise AssertionError("plan ran the engine")
@@ -120,6 +124,10 @@ def test_plan_figures_are_the_benchmarks_and_plan_runs_no_engine(monkeypatch):
     text = plan_module.report(plan_module.make_plan(load_config("paper")))
     assert f"at {plan_module.ENGINE_MS_PER_ENV:.2f} ms per environment" in text
     assert "0.33 at 8.53 core-ms" in plan_module.report(plan_module.make_plan(load_config("paper")), ms_per_env=8.53)
+    drawn = plan_module.report(plan_module.make_plan(load_config("paper-ssp")))  # a profile prior costs its measured factor
+    engine_ms = plan_module.ENGINE_MS_PER_ENV * plan_module.PROFILE_COST
+    assert f"{plan_module.PROFILE_COST:g}x its isovelocity time" in drawn and f"at {engine_ms:.2f} ms per environment" in drawn
+    assert "profiles" not in text
 
 
 def test_resume_refuses_another_engine(tmp_path):

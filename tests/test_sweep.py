@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -41,6 +42,46 @@ def test_a_sweep_trains_each_variant_scores_it_and_keeps_what_is_done(tiny_datas
     assert "| smooth | ResNet50-2-2-R | 4 |" in (out / "sweep.md").read_text()
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 4)
     assert r.returncode == 0 and r.stderr.count("finished, kept") == 2 and "fit ResNet50" not in r.stderr
+
+
+def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_dataset, tiny_suite, tmp_path):
+    """--mismatch: each model alone and exhaustive MFP over the sweep's data on every factor, the same
+    samples; a kept model is scored without retraining, the search once per suite."""
+    import json
+
+    from datagen.dataset.suite import read_suite
+    data = tiny_dataset[0]
+    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
+    s = sweep_file(tmp_path, {"base": {}}, models=("ResNet50-1", "ResNet50-2-2-R"))
+    out = tmp_path / "sweep"
+    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2)  # trained without a suite first
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)
+    assert r.returncode == 0 and r.stderr.count("finished, kept") == 2, r.stderr[-3000:]
+    _, factors = read_suite(tiny_suite)
+    rows = {row["model"]: row for row in csv.DictReader(open(out / "sweep.csv"))}
+    step1 = json.loads((out / "base" / "ResNet50-1" / "sweep.json").read_text())["mismatch"]["factors"]
+    ranged = json.loads((out / "base" / "ResNet50-2-2-R" / "sweep.json").read_text())["mismatch"]["factors"]
+    mfp = json.loads((out / "mfp-mismatch.json").read_text())["factors"]
+    for name, f in factors.items():
+        a = step1[name]
+        assert a["samples"] == len(f.mag) == mfp[name]["samples"] == len(mfp[name]["correct"])
+        assert a["step1_accuracy_percent"] == pytest.approx(100 * np.mean(a["correct"]))
+        assert a["step1_accuracy_ci95"][0] <= a["step1_accuracy_percent"] <= a["step1_accuracy_ci95"][1]
+        assert float(rows["ResNet50-1"][f"mm:{name}"]) == pytest.approx(a["step1_accuracy_percent"])
+        inside = (f.range_m >= 4000) & (f.range_m <= 11000)  # ResNet50-2-2-R's interval
+        b = ranged[name]
+        assert b["samples"] == int(inside.sum()) and b["env"] == f.env[inside].tolist()
+        assert b["range_mae_km"] == pytest.approx(np.mean(np.abs(b["error"]))) and max(map(abs, b["error"])) < 7.1
+        assert float(rows["ResNet50-2-2-R"][f"mm:{name}"]) == pytest.approx(b["range_mae_km"])
+        m = mfp[name]
+        assert m["range_mae_km"] == pytest.approx(np.mean(np.abs(m["range_error"])))
+    assert mfp["in-prior"]["step1_accuracy_percent"] > 50  # its own engine, the grid's prior: a search that works
+    stamp = (out / "mfp-mismatch.json").stat().st_mtime_ns
+    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)
+    assert r.returncode == 0 and "mfp: exhaustive" not in r.stderr and (out / "mfp-mismatch.json").stat().st_mtime_ns == stamp
+    bad = sweep_cli("--sweep", s, "--data", data, "--out", tmp_path / "other", "--mismatch", tmp_path / "nowhere")
+    assert bad.returncode == 2 and "error: --mismatch:" in bad.stderr and not (tmp_path / "other" / "base").exists()
 
 
 @pytest.mark.parametrize("variants, models, field", [

@@ -38,13 +38,14 @@ class Factor:
     ship_snr_db: np.ndarray
 
 
-def read_suite(root) -> tuple[dict, dict[str, Factor]]:
+def read_suite(root, flag: str = "--suite") -> tuple[dict, dict[str, Factor]]:
     """(suite.json, factor -> its samples), every file checked against suite.json: known factors
-    only, sha256, shapes, dtypes, finite unit-norm magnitudes, positions inside the prior."""
+    only, sha256, shapes, dtypes, finite unit-norm magnitudes, positions inside the prior; `flag`
+    is what a missing suite's error names (the command's own flag)."""
     root = Path(root)
     path = root / "suite.json"
     if not path.is_file():
-        raise ConfigError("--suite", str(root), "a directory written by `python -m datagen mismatch`")
+        raise ConfigError(flag, str(root), "a directory written by `python -m datagen mismatch`")
     suite = json.loads(path.read_text())
     if suite.get("format") != FORMAT:
         raise ConfigError("suite.json format", suite.get("format"), FORMAT)

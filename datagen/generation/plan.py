@@ -38,8 +38,12 @@ from datagen.problem.labels import in_interval
 #: (through Ray, with shard writing) last measured them (bench/results/*.json; tests/test_plan.py
 #: keeps these equal to those files). `plan` prints from them and runs nothing; --ms-per-env takes
 #: a figure measured on the machine at hand instead.
-ENGINE_MS_PER_ENV = 11.25  # the last run, with a test suite beside it (a quiet run gave 8.53)
+ENGINE_MS_PER_ENV = 15.43  # the last run: an AMD EPYC, a training sweep beside it (a quiet Xeon gave 8.53)
 RAY_CORE_MS_PER_ENV = 10.4
+RAY_ENGINE_MS_PER_ENV = 7.134  # the engine's share of it, measured in the same run (bench/generate.py)
+#: the engine's time on a drawn profile over its time on the same seabed in isovelocity water (the
+#: profile arm of bench/replicas.py: a varying column takes Magnus sublayers where isovelocity takes one)
+PROFILE_COST = 3.84
 PAPER_SAMPLES = (2e8, 8e8)  # training samples per model, Sec. III C
 
 
@@ -168,13 +172,22 @@ def report(plan: Plan, ms_per_env: float | None = None) -> str:
               f"{min(shard_bytes) / 1e6:.1f} to {max(shard_bytes) / 1e6:.1f} MB each",
               f"bytes on disk {total / 1e9:,.2f} GB for {n_samples:,} samples: "
               f"{total / n_samples:.1f} bytes per sample"]
+    cost = 1.0
+    if c.grid.profiles is not None:
+        cost = PROFILE_COST
+        spans = ", ".join(f"{k} {lo:g} to {hi:g}" for k, (lo, hi) in c.grid.profiles.spans.items())
+        lines.append(f"profiles      one drawn per environment (thermocline family, seed {c.grid.profiles.seed}: {spans}); "
+                     f"the engine takes {PROFILE_COST:g}x its isovelocity time on them (bench/replicas.py, "
+                     f"profile arm), counted below")
     if ms_per_env is not None:
         lines.append(f"core-hours    {plan.n_envs * ms_per_env / 3.6e6:,.2f} at {ms_per_env:g} core-ms per environment (--ms-per-env)")
     else:
-        lines += [f"core-hours    {plan.n_envs * ENGINE_MS_PER_ENV / 3.6e6:,.2f} for the engine at {ENGINE_MS_PER_ENV:.2f} ms "
+        engine_ms = ENGINE_MS_PER_ENV * cost
+        ray_ms = RAY_CORE_MS_PER_ENV + (cost - 1) * RAY_ENGINE_MS_PER_ENV  # the engine's share grows, Ray's and the writer's stay
+        lines += [f"core-hours    {plan.n_envs * engine_ms / 3.6e6:,.2f} for the engine at {engine_ms:.2f} ms "
                   f"per environment (bench/replicas.py)",
-                  f"              {plan.n_envs * RAY_CORE_MS_PER_ENV / 3.6e6:,.2f} end to end through Ray with shard writing, "
-                  f"at {RAY_CORE_MS_PER_ENV:.2f} core-ms per environment (bench/generate.py)"]
+                  f"              {plan.n_envs * ray_ms / 3.6e6:,.2f} end to end through Ray with shard writing, "
+                  f"at {ray_ms:.2f} core-ms per environment (bench/generate.py)"]
     return "\n".join(lines)
 
 

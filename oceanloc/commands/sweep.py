@@ -10,12 +10,14 @@ def add_arguments(p):
     p.add_argument("--data", required=True, help="verified dataset directory (python -m datagen generate, then verify)")
     p.add_argument("--out", required=True, help="sweep directory: OUT/configs/, OUT/<variant>/, OUT/sweep.csv, OUT/sweep.md")
     p.add_argument("--variants", nargs="+", default=None, metavar="NAME", help="only these variants (default: all)")
+    p.add_argument("--mismatch", default=None, metavar="SUITE",
+                   help="also score every model, and exhaustive MFP over DATA, on this mismatch suite (python -m datagen mismatch)")
     p.add_argument("--max-steps", type=int, default=None, help="cap every variant's steps (default: its schedule's)")
 
 
 def run(args) -> int:
     from oceanloc.sweep import load_sweep, run_sweep
-    run_sweep(load_sweep(args.sweep), args.data, args.out, args.max_steps, args.variants)
+    run_sweep(load_sweep(args.sweep), args.data, args.out, args.max_steps, args.variants, args.mismatch)
     print((Path(args.out) / "sweep.md").read_text(), end="")
     print(f"sweep: {args.out}/sweep.csv, {args.out}/sweep.md", file=sys.stderr)
     return 0

@@ -1,0 +1,14 @@
+# Training across sound-speed profiles, measured (issue 19): the mini recipe at a shared budget on the
+# mini dataset (one isovelocity column) and on mini-ssp's (a profile drawn per environment), each
+# scored on one mismatch suite with the exhaustive search over its own replicas, then side by side:
+#   python -m datagen mismatch --config mini --out out/suite-ssp --samples 1024 --factors in-prior ssp-summer ssp-winter
+#   python -m oceanloc sweep --sweep mini-ssp --data out/mini/data --out out/ssp/isovelocity --mismatch out/suite-ssp
+#   python -m oceanloc sweep --sweep mini-ssp --data out/mini-ssp/data --out out/ssp/drawn --mismatch out/suite-ssp
+#   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn --mismatch out/suite-ssp
+# The budget is a third of make mini's for ResNet50-1 and a quarter for ResNet50-2-2-R (about 25
+# minutes of both cores per dataset here): the comparison is between datasets, at equal training.
+config: mini
+models: [ResNet50-1, ResNet50-2-2-R]
+common: {schedule: {epochs: {interval: 0.05, range: 0.05}}}
+variants:
+  mini: {}

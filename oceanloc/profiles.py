@@ -1,0 +1,159 @@
+"""Training across sound-speed profiles, measured (`python -m oceanloc profiles`): sweeps of the same
+recipe on datasets with and without a profile prior (oceanloc.sweep --mismatch, one sweep per
+dataset), scored on one mismatch suite, side by side: each model alone and the exhaustive search
+over each sweep's own replicas, factor by factor, and step-1 accuracy against the thermocline
+strength of the suite's water columns, beside the span the training prior draws.
+
+The thermocline strength of a sample is its environment's surface sound speed minus its speed at the
+bottom (datagen.problem.profiles.strength): 0 for the isovelocity in-prior factor, 20-50 m/s for
+ssp-summer, a few m/s below 0 for ssp-winter. Each bin's accuracy has its Wilson interval.
+
+Writes OUT/profiles.json (every number), OUT/profiles.md (the table) and OUT/profiles.png.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from datagen.common.errors import ConfigError
+from datagen.common.files import write_json, write_text
+
+#: the suite's factors that vary the water column, and the in-prior one that does not
+PROFILE_FACTORS = ("in-prior", "ssp-summer", "ssp-winter")
+STRENGTH_BINS = np.array([-25.0, -10.0, -5.0, -1.0, 1.0, 20.0, 30.0, 40.0, 55.0])  # m/s
+
+
+def strengths(suite: dict, factor: str, env) -> np.ndarray:
+    """Thermocline strength (m/s) of each sample of a factor, from its environment in suite.json."""
+    from datagen.physics.environment import Environment
+    from datagen.problem.profiles import strength
+    per_env = [strength(Environment.from_dict(e)) for e in suite["factors"][factor]["environments"]]
+    return np.asarray(per_env)[np.asarray(env, int)]
+
+
+def read_runs(runs: dict, model: str) -> dict:
+    """label -> {networks: factor scores, mfp: factor scores, prior: the dataset's profile prior or None}."""
+    from datagen.dataset.manifest import read_dataset
+    from oceanloc.sweep import MFP_RESULT
+    out = {}
+    for label, folder in runs.items():
+        folder = Path(folder)
+        found = sorted(folder.glob(f"*/{model}/sweep.json"))
+        if not found:
+            raise ConfigError("--runs", f"{label}={folder}", f"a sweep directory with a trained {model}")
+        row = json.loads(found[0].read_text())
+        mfp = folder / MFP_RESULT
+        if "mismatch" not in row or not mfp.is_file():
+            raise ConfigError("--runs", f"{label}={folder}", "a sweep scored on a suite (oceanloc sweep --mismatch)")
+        mfp = json.loads(mfp.read_text())
+        if mfp["suite"] != row["mismatch"]["suite"]:
+            raise ConfigError("--runs", f"{label}={folder}", "its model and its search scored on the same suite")
+        out[label] = {"variant": found[0].parent.parent.name, "suite": row["mismatch"]["suite"],
+                      "networks": row["mismatch"]["factors"], "mfp": mfp["factors"],
+                      "prior": read_dataset(mfp["data"]).get("ssp_prior")}
+    suites = {json.dumps(r["suite"], sort_keys=True) for r in out.values()}
+    if len(suites) != 1:
+        raise ConfigError("--runs", list(runs), "sweeps scored on one and the same suite")
+    return out
+
+
+def binned(correct, strength) -> list[dict]:
+    from infer.evaluate import wilson
+    rows = []
+    for lo, hi in zip(STRENGTH_BINS[:-1], STRENGTH_BINS[1:]):
+        k = (strength >= lo) & (strength < hi)
+        if k.sum():
+            right = int(np.sum(np.asarray(correct)[k]))
+            rows.append({"strength_m_s": [float(lo), float(hi)], "mean_strength_m_s": float(strength[k].mean()),
+                         "samples": int(k.sum()), "step1_accuracy_percent": 100 * right / int(k.sum()),
+                         "step1_accuracy_ci95": wilson(right, int(k.sum()))})
+    return rows
+
+
+def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
+    """The side-by-side table and figure of sweeps scored on one suite (see the module docstring)."""
+    from datagen.dataset.suite import read_suite
+    from oceanloc.sweep import suite_id
+    suite, factors = read_suite(suite_dir, "--mismatch")
+    results = read_runs(runs, model)
+    if next(iter(results.values()))["suite"] != suite_id(suite):
+        raise ConfigError("--mismatch", str(suite_dir), "the suite the sweeps were scored on")
+    m = {"model": model, "suite": str(suite_dir), "runs": {k: str(v) for k, v in runs.items()}, "table": {},
+         "strength": {}, "priors": {k: r["prior"] for k, r in results.items()}}
+    for name in factors:
+        m["table"][name] = {f"{label} {method}": {k: v for k, v in r[method][name].items()
+                                                  if not isinstance(v, list) or k.endswith("_ci95")}
+                            for label, r in results.items() for method in ("networks", "mfp")}
+    for label, r in results.items():
+        for method in ("networks", "mfp"):
+            correct, strength = [], []
+            for name in PROFILE_FACTORS:
+                if name in factors and "correct" in r[method].get(name, {}):
+                    correct += r[method][name]["correct"]
+                    strength += strengths(suite, name, r[method][name]["env"]).tolist()
+            if correct:
+                m["strength"][f"{label} {method}"] = binned(np.array(correct), np.array(strength))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    m["figure"] = str(draw(m, out / "profiles.png"))
+    write_json(out / "profiles.json", m)
+    write_text(out / "profiles.md", markdown(m))
+    return m
+
+
+def markdown(m: dict) -> str:
+    cols = list(next(iter(m["table"].values())))
+    lines = [f"{m['model']} alone and exhaustive MFP over each dataset's replicas, on the same suite samples "
+             f"({m['suite']}); step-1 accuracy % (95 % Wilson interval), or MAE where the model is a range or "
+             "depth model.", "", "| factor | samples | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+    for name, row in m["table"].items():
+        cells = [_cell(row[c]) for c in cols]
+        lines.append(f"| {name} | {next(iter(row.values()))['samples']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _cell(scores: dict) -> str:
+    """A score's headline with its interval: accuracy to 0.1 %, MAE to 0.01."""
+    key = next((k for k in scores if k.endswith(("_percent", "_km", "_m"))), None)
+    if key is None:
+        return ""
+    fmt = ".1f" if key.endswith("_percent") else ".2f"
+    lo, hi = scores[f"{key}_ci95"]
+    return f"{scores[key]:{fmt}} ({lo:{fmt}}-{hi:{fmt}})"
+
+
+def draw(m: dict, path: Path) -> Path:
+    """Step-1 accuracy against thermocline strength, every run's networks (solid) and search (dashed),
+    the training priors' spans shaded."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    labels = list(m["runs"])
+    for i, label in enumerate(labels):
+        prior = m["priors"][label]
+        if prior:
+            lo, hi = prior["surface_delta_m_s"]
+            ax.axvspan(lo, hi, color=colors[i], alpha=0.08, label=f"{label}: training prior's surface jump")
+        for method, style in (("networks", "-o"), ("mfp", "--s")):
+            rows = m["strength"].get(f"{label} {method}", [])
+            if not rows:
+                continue
+            x = np.array([r["mean_strength_m_s"] for r in rows])
+            y = np.array([r["step1_accuracy_percent"] for r in rows])
+            ci = np.array([r["step1_accuracy_ci95"] for r in rows])
+            ax.errorbar(x, y, yerr=np.abs(ci.T - y), fmt=style, color=colors[i], capsize=3,
+                        label=f"{label}: {m['model'] if method == 'networks' else 'exhaustive MFP'}")
+    ax.set_xlabel("thermocline strength: surface minus bottom sound speed (m/s)")
+    ax.set_ylabel("step-1 accuracy (%)")
+    ax.set_ylim(0, 102)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title("Range interval under the suite's water columns (95 % Wilson intervals)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
