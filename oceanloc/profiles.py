@@ -120,7 +120,7 @@ def _cell(scores: dict) -> str:
     if key is None:
         return ""
     fmt = ".1f" if key.endswith("_percent") else ".2f"
-    lo, hi = scores[f"{key}_ci95"]
+    lo, hi = scores[key.replace("_percent", "") + "_ci95"]  # step1_accuracy_ci95, range_mae_km_ci95
     return f"{scores[key]:{fmt}} ({lo:{fmt}}-{hi:{fmt}})"
 
 

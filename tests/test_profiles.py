@@ -175,3 +175,21 @@ def test_datagen_plan_refuses_a_bad_prior_in_one_line(tmp_path, capsys):
     assert main(["plan", "--config", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "grid.water.ssp.seed" in err[0] and "1.5" in err[0]
+
+
+def test_a_suites_in_prior_factor_draws_the_grids_profiles(tmp_path):
+    """On a grid with a profile prior, `in-prior` means a column of that prior; other factors keep
+    their own profiles (ssp-summer's thermocline), and the seabed is drawn as before."""
+    from datagen.generation.mismatch import draw_environment
+    from datagen.problem.profiles import profile
+    cfg = tiny_ssp(tmp_path)
+    env = draw_environment(cfg.grid, np.random.default_rng(3), set())
+    rng = np.random.default_rng(3)
+    for _ in cfg.grid.axes:
+        rng.uniform()  # the seabed's draws come first
+    assert env.ssp == profile(cfg.grid.profiles.sample(rng))
+    iso = draw_environment(load_config("tiny").grid, np.random.default_rng(3), set())
+    assert iso.ssp == load_config("tiny").grid.fixed["ssp"]
+    assert {k: getattr(env, k) for k in cfg.grid.names} == {k: getattr(iso, k) for k in cfg.grid.names}
+    summer = draw_environment(cfg.grid, np.random.default_rng(3), {"ssp-summer"})
+    assert summer.ssp[0][1] >= 1505.0 and len(summer.ssp) == 3  # the suite's own thermocline, not the prior's

@@ -83,6 +83,25 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     bad = sweep_cli("--sweep", s, "--data", data, "--out", tmp_path / "other", "--mismatch", tmp_path / "nowhere")
     assert bad.returncode == 2 and "error: --mismatch:" in bad.stderr and not (tmp_path / "other" / "base").exists()
 
+    # side by side (here one sweep under two labels): the table is each sweep's own numbers, and every
+    # sample of the profile factors lands in the bin of its column's strength
+    r = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={out}", f"again={out}",
+                        "--mismatch", str(tiny_suite), "--out", str(tmp_path / "p")], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    m = json.loads((tmp_path / "p" / "profiles.json").read_text())
+    assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_percent"] == step1["ssp-summer"]["step1_accuracy_percent"]
+    assert m["table"]["ssp-winter"]["again mfp"]["step1_accuracy_percent"] == mfp["ssp-winter"]["step1_accuracy_percent"]
+    bins = m["strength"]["iso networks"]
+    at = lambda lo, hi: sum(b["samples"] for b in bins if lo <= b["strength_m_s"][0] and b["strength_m_s"][1] <= hi)  # noqa: E731
+    assert at(-1, 1) == len(factors["in-prior"].mag)  # isovelocity: strength 0
+    assert at(20, 55) == len(factors["ssp-summer"].mag) and at(-25, -1) == len(factors["ssp-winter"].mag)
+    assert m["priors"] == {"iso": None, "again": None}  # the tiny dataset draws no profile
+    assert "| ssp-summer | 64 |" in (tmp_path / "p" / "profiles.md").read_text()
+    assert (tmp_path / "p" / "profiles.png").stat().st_size > 20_000
+    bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={tmp_path / 'other'}",
+                          "--mismatch", str(tiny_suite), "--out", str(tmp_path / "q")], cwd=ROOT, capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: --runs:") and not (tmp_path / "q").exists()
+
 
 @pytest.mark.parametrize("variants, models, field", [
     ({"bad": {"optimizer": {"lr": -1.0}}}, ("ResNet50-2-2-R",), "variants.bad.optimizer.lr"),

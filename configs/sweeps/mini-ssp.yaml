@@ -5,10 +5,12 @@
 #   python -m oceanloc sweep --sweep mini-ssp --data out/mini/data --out out/ssp/isovelocity --mismatch out/suite-ssp
 #   python -m oceanloc sweep --sweep mini-ssp --data out/mini-ssp/data --out out/ssp/drawn --mismatch out/suite-ssp
 #   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn --mismatch out/suite-ssp
-# The budget is a third of make mini's for ResNet50-1 and a quarter for ResNet50-2-2-R (about 25
-# minutes of both cores per dataset here): the comparison is between datasets, at equal training.
+# ResNet50-1, the model the goal names (step-1 accuracy on the refracting factors within 3 points of
+# the isovelocity one), at a third of make mini's budget: about 13 minutes of both cores per dataset
+# here, and the search about 8. The comparison is between datasets, at equal training; add
+# ResNet50-2-2-R to `models` (and range: 0.05) for range.
 config: mini
-models: [ResNet50-1, ResNet50-2-2-R]
-common: {schedule: {epochs: {interval: 0.05, range: 0.05}}}
+models: [ResNet50-1]
+common: {schedule: {epochs: {interval: 0.05}}}
 variants:
   mini: {}

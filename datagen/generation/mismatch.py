@@ -8,7 +8,8 @@ uniform in [2, 60] m and ranges uniform in [1, 20] km (their product: the sample
 modes). What each factor changes from the in-prior draw (the numbers: PRIOR, written into suite.json):
 
     in-prior         every seabed parameter uniform within the grid's span of it (a fixed one stays
-                     fixed), the grid's water column, no noise: the training prior, between its nodes
+                     fixed), the grid's water column (a draw of its profile prior, where it has one),
+                     no noise: the training prior, between its nodes
     seabed           each span widened by half its width on each side, down to half the grid's least
                      value at most (sediment 1-44 m thick on Table 2's 2-30; about a third of every span's
                      draws fall outside the grid), and sediment density and attenuation, basement
@@ -106,6 +107,9 @@ def draw_environment(grid, rng, uses: set):
         top, g = _u(rng, s["surface_m_s"]), _u(rng, s["gradient_per_s"])
         deepest = 80.0  # below any water depth drawn: the profile is linear over the whole column
         fixed["ssp"] = ((0.0, top), (deepest, top + g * deepest))
+    elif grid.profiles is not None:  # a grid that draws its profiles: in its prior means one of its draws
+        from datagen.problem.profiles import profile
+        fixed["ssp"] = profile(grid.profiles.sample(rng))
     return Environment(**p, **fixed)
 
 

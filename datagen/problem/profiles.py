@@ -56,7 +56,10 @@ class ProfilePrior:
 
     def draw(self, i: int) -> dict[str, float]:
         """Environment i's parameters (COLUMNS names): the same for the same (seed, i), whoever asks."""
-        rng = np.random.default_rng([self.seed, int(i)])
+        return self.sample(np.random.default_rng([self.seed, int(i)]))
+
+    def sample(self, rng: np.random.Generator) -> dict[str, float]:
+        """One draw of the prior from rng (an evaluation suite's in-prior profiles, say)."""
         return {COLUMNS[n]: float(rng.uniform(*self.spans[n])) for n in PARAMETERS}
 
     def table(self, n: int) -> dict[str, np.ndarray]:
