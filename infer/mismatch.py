@@ -110,6 +110,15 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     return m
 
 
+def strengths(suite: dict, factor: str, env) -> np.ndarray:
+    """Thermocline strength (m/s, datagen.problem.profiles.strength) of each sample of a
+    range-independent factor, from its environment in suite.json (env: the samples' indices)."""
+    from datagen.physics.environment import Environment
+    from datagen.problem.profiles import strength
+    per_env = [strength(Environment.from_dict(e)) for e in suite["factors"][factor]["environments"]]
+    return np.asarray(per_env)[np.asarray(env, int)]
+
+
 def alone_suite(bundle, name: str, suite_dir) -> dict:
     """One finished model of a bundle alone on each factor of a suite (`oceanloc sweep --mismatch`):
     ResNet50-1's step-1 accuracy (Eq. 9) over all of a factor's samples, a range or depth model's MAE

@@ -25,14 +25,6 @@ PROFILE_FACTORS = ("in-prior", "ssp-summer", "ssp-winter")
 STRENGTH_BINS = np.array([-25.0, -10.0, -5.0, -1.0, 1.0, 20.0, 30.0, 40.0, 55.0])  # m/s
 
 
-def strengths(suite: dict, factor: str, env) -> np.ndarray:
-    """Thermocline strength (m/s) of each sample of a factor, from its environment in suite.json."""
-    from datagen.physics.environment import Environment
-    from datagen.problem.profiles import strength
-    per_env = [strength(Environment.from_dict(e)) for e in suite["factors"][factor]["environments"]]
-    return np.asarray(per_env)[np.asarray(env, int)]
-
-
 def read_runs(runs: dict, model: str) -> dict:
     """label -> {networks: factor scores, mfp: factor scores, prior: the dataset's profile prior or None}."""
     from datagen.dataset.manifest import read_dataset
@@ -75,6 +67,7 @@ def binned(correct, strength) -> list[dict]:
 def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
     """The side-by-side table and figure of sweeps scored on one suite (see the module docstring)."""
     from datagen.dataset.suite import read_suite
+    from infer.mismatch import strengths
     from oceanloc.sweep import suite_id
     suite, factors = read_suite(suite_dir, "--mismatch")
     results = read_runs(runs, model)
