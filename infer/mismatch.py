@@ -156,7 +156,8 @@ def alone_suite(bundle, name: str, suite_dir) -> dict:
 def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
     """The exhaustive search over DATA's training replicas alone on each factor, asked what
     alone_suite asks the networks: the step-1 interval its range falls in (over 1-20 km and every
-    depth), and its range and depth; per factor with intervals, per sample as alone_suite gives."""
+    depth), and its range and depth; under "factors" per factor with intervals, per sample as
+    alone_suite gives."""
     from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
     from datagen.problem.features import N_F
@@ -169,7 +170,8 @@ def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
     mags = np.concatenate([factors[f].mag for f in names])
     print(f"mfp: exhaustive search over {db.root}'s replicas for {len(mags):,} suite samples", file=sys.stderr, flush=True)
     found = exhaustive(db, mags, n_f or N_F)
-    out = {"replicas": str(db.root), "replica_count": found.replicas, "seconds_per_sample_batched": found.seconds / len(mags)}
+    out = {"replicas": str(db.root), "replica_count": found.replicas,
+           "seconds_per_sample_batched": found.seconds / len(mags), "factors": {}}
     i = 0
     for fname in names:
         f = factors[fname]
@@ -177,7 +179,7 @@ def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
         i += len(f.mag)
         right = label(step1, np.clip(found.range_m[s], *step1.interval_m)) == label(step1, f.range_m)
         r_err, z_err = (found.range_m[s] - f.range_m) / 1e3, found.depth_m[s] - f.depth_m
-        out[fname] = {"samples": len(f.mag), "step1_accuracy_percent": 100 * float(right.mean()),
+        out["factors"][fname] = {"samples": len(f.mag), "step1_accuracy_percent": 100 * float(right.mean()),
                       "step1_accuracy_ci95": wilson(int(right.sum()), len(right)),
                       "range_mae_km": float(np.abs(r_err).mean()), "range_mae_km_ci95": mae_interval(r_err),
                       "depth_mae_m": float(np.abs(z_err).mean()), "depth_mae_m_ci95": mae_interval(z_err),

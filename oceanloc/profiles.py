@@ -51,6 +51,26 @@ def read_runs(runs: dict, model: str) -> dict:
     return out
 
 
+def paired(results: dict, factors) -> dict:
+    """Per factor, each later run's step-1 accuracy minus the first run's, both methods, on the same
+    samples: the difference in points with its paired bootstrap interval (a difference whose
+    interval holds 0 is not told apart)."""
+    from infer.evaluate import mean_interval
+    labels = list(results)
+    out = {}
+    for name in factors:
+        for method in ("networks", "mfp"):
+            base = results[labels[0]][method].get(name, {}).get("correct")
+            for label in labels[1:]:
+                other = results[label][method].get(name, {}).get("correct")
+                if base is None or other is None or len(base) != len(other):
+                    continue
+                d = 100 * (np.asarray(other, float) - np.asarray(base, float))
+                out.setdefault(name, {})[f"{label} - {labels[0]} {method}"] = {
+                    "points": float(d.mean()), "ci95": mean_interval(d)}
+    return out
+
+
 def binned(correct, strength) -> list[dict]:
     from infer.evaluate import wilson
     rows = []
@@ -88,6 +108,7 @@ def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
                     strength += strengths(suite, name, r[method][name]["env"]).tolist()
             if correct:
                 m["strength"][f"{label} {method}"] = binned(np.array(correct), np.array(strength))
+    m["paired"] = paired(results, factors)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     m["figure"] = str(draw(m, out / "profiles.png"))
@@ -104,6 +125,14 @@ def markdown(m: dict) -> str:
     for name, row in m["table"].items():
         cells = [_cell(row[c]) for c in cols]
         lines.append(f"| {name} | {next(iter(row.values()))['samples']} | " + " | ".join(cells) + " |")
+    if m.get("paired"):
+        pairs = list(dict.fromkeys(k for v in m["paired"].values() for k in v))
+        lines += ["", "Paired differences in step-1 accuracy (points, 95 % bootstrap interval over the same samples):",
+                  "", "| factor | " + " | ".join(pairs) + " |", "|---|" + "---|" * len(pairs)]
+        for name, row in m["paired"].items():
+            lines.append(f"| {name} | " + " | ".join(
+                f"{row[k]['points']:+.1f} ({row[k]['ci95'][0]:+.1f} to {row[k]['ci95'][1]:+.1f})" if k in row else ""
+                for k in pairs) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -143,7 +143,7 @@ def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[
         mfp = Path(out) / MFP_RESULT
         if not mfp.is_file() or json.loads(mfp.read_text()).get("suite") != suite_id(suite):
             from infer.mismatch import mfp_suite
-            write_json(mfp, {"suite": suite_id(suite), "data": str(data), "factors": mfp_suite(data, mismatch)})
+            write_json(mfp, {"suite": suite_id(suite), "data": str(data), **mfp_suite(data, mismatch)})
     write_table(rows, out)
     return rows
 

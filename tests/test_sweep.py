@@ -96,6 +96,7 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     assert at(-1, 1) == len(factors["in-prior"].mag)  # isovelocity: strength 0
     assert at(20, 55) == len(factors["ssp-summer"].mag) and at(-25, -1) == len(factors["ssp-winter"].mag)
     assert m["priors"] == {"iso": None, "again": None}  # the tiny dataset draws no profile
+    assert m["paired"]["ssp-summer"]["again - iso networks"] == {"points": 0.0, "ci95": [0.0, 0.0]}  # the same answers
     assert "| ssp-summer | 64 |" in (tmp_path / "p" / "profiles.md").read_text()
     assert (tmp_path / "p" / "profiles.png").stat().st_size > 20_000
     bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={tmp_path / 'other'}",
