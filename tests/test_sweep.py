@@ -54,10 +54,8 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     s = sweep_file(tmp_path, {"base": {}}, models=("ResNet50-1", "ResNet50-2-2-R"))
     out = tmp_path / "sweep"
-    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2)  # trained without a suite first
-    assert r.returncode == 0, r.stderr[-3000:]
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)
-    assert r.returncode == 0 and r.stderr.count("finished, kept") == 2, r.stderr[-3000:]
+    assert r.returncode == 0, r.stderr[-3000:]
     _, factors = read_suite(tiny_suite)
     rows = {row["model"]: row for row in csv.DictReader(open(out / "sweep.csv"))}
     step1 = json.loads((out / "base" / "ResNet50-1" / "sweep.json").read_text())["mismatch"]["factors"]
@@ -77,9 +75,14 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
         m = mfp[name]
         assert m["range_mae_km"] == pytest.approx(np.mean(np.abs(m["range_error"])))
     assert mfp["in-prior"]["step1_accuracy_percent"] > 50  # its own engine, the grid's prior: a search that works
+    # a kept model not yet scored on this suite is scored without retraining; the search is not rerun
     stamp = (out / "mfp-mismatch.json").stat().st_mtime_ns
+    kept = out / "base" / "ResNet50-1" / "sweep.json"
+    kept.write_text(json.dumps({k: v for k, v in json.loads(kept.read_text()).items() if k != "mismatch"}))
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)
-    assert r.returncode == 0 and "mfp: exhaustive" not in r.stderr and (out / "mfp-mismatch.json").stat().st_mtime_ns == stamp
+    assert r.returncode == 0 and r.stderr.count("finished, kept") == 2 and "fit ResNet50" not in r.stderr, r.stderr[-3000:]
+    assert "mfp: exhaustive" not in r.stderr and (out / "mfp-mismatch.json").stat().st_mtime_ns == stamp
+    assert json.loads(kept.read_text())["mismatch"]["factors"] == step1
     bad = sweep_cli("--sweep", s, "--data", data, "--out", tmp_path / "other", "--mismatch", tmp_path / "nowhere")
     assert bad.returncode == 2 and "error: --mismatch:" in bad.stderr and not (tmp_path / "other" / "base").exists()
 
