@@ -177,13 +177,11 @@ def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
         f = factors[fname]
         s = slice(i, i + len(f.mag))
         i += len(f.mag)
-        right = label(step1, np.clip(found.range_m[s], *step1.interval_m)) == label(step1, f.range_m)
-        r_err, z_err = (found.range_m[s] - f.range_m) / 1e3, found.depth_m[s] - f.depth_m
-        out["factors"][fname] = {"samples": len(f.mag), "step1_accuracy_percent": 100 * float(right.mean()),
-                      "step1_accuracy_ci95": wilson(int(right.sum()), len(right)),
-                      "range_mae_km": float(np.abs(r_err).mean()), "range_mae_km_ci95": mae_interval(r_err),
-                      "depth_mae_m": float(np.abs(z_err).mean()), "depth_mae_m_ci95": mae_interval(z_err),
-                      "env": f.env.tolist(), "correct": right.tolist(), "range_error": r_err.tolist()}
+        k_true, k_est = label(step1, f.range_m), label(step1, np.clip(found.range_m[s], *step1.interval_m))
+        out["factors"][fname] = {"samples": len(f.mag), **method_scores(f.range_m, f.depth_m, found.range_m[s],
+                                                                          found.depth_m[s], k_true, k_est),
+                                 "env": f.env.tolist(), "correct": (k_est == k_true).tolist(),
+                                 "range_error": ((found.range_m[s] - f.range_m) / 1e3).tolist()}
     return out
 
 
