@@ -170,12 +170,15 @@ def match(onset_s: np.ndarray, truth: Truth) -> np.ndarray:
     return np.where(np.abs(onset_s - expected[j]) <= 1.0, j, -1)
 
 
-def scores(range_km, depth_m, truth: Truth, idx) -> dict:
+def scores(range_km, depth_m, truth: Truth, idx, of: int | None = None) -> dict:
+    """MAEs over the pulses localized (idx); the percentages of Fig. 13 over `of` pulses (default all
+    emitted), so a pulse missed or left out counts as a failure, not a gap."""
     re = np.abs(np.asarray(range_km) - truth.range_m[idx] / 1e3)
     de = np.abs(np.asarray(depth_m) - truth.depth_m[idx])
-    return {"range_mae_km": float(re.mean()), "depth_mae_m": float(de.mean()),
-            "range_below_1p5_km_percent": float(100 * np.mean(re < 1.5)),
-            "depth_below_10_m_percent": float(100 * np.mean(de < 10)),
+    of = len(truth.range_m) if of is None else of
+    return {"range_mae_km": float(re.mean()), "depth_mae_m": float(de.mean()), "of": of,
+            "range_below_1p5_km_percent": float(100 * np.sum(re < 1.5) / of),
+            "depth_below_10_m_percent": float(100 * np.sum(de < 10) / of),
             "range_km": np.round(range_km, 4).tolist(), "depth_m": np.round(depth_m, 3).tolist(),
             "range_errors_km": re.tolist(), "depth_errors_m": de.tolist(), "pulses": np.asarray(idx).tolist()}
 
@@ -241,15 +244,20 @@ def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: i
     Eq. 14 between each measured pulse and its noiseless spectrum (clean), what the front end and the
     noise leave of the match before any model sees it."""
     from infer.mfp import bartlett
-    x, fs, full = frontend.read_recording(wav)
-    pulses = frontend.pulses(x, fs, loc.freqs_hz, full_scale=full)
+    x, fs = frontend.read_recording(wav)
+    pulses = frontend.pulses(x, fs, loc.freqs_hz)
     idx = match(pulses.onset_s, truth)
-    keep = idx >= 0
+    keep = (idx >= 0) & ~pulses.clipped
     t0 = time.perf_counter()
     est = loc.localize(pulses.spectra[keep])
     cascade_s = time.perf_counter() - t0
     phi = bartlett(features(np.abs(pulses.spectra[keep]), loc.n_f), features(clean[idx[keep]], loc.n_f))
-    m = {"pulses": len(truth.range_m), "detected": int(keep.sum()), "false_detections": int((~keep).sum()),
+    snr = pulses.snr_db[keep]
+    m = {"pulses": len(truth.range_m), "detected": int((idx >= 0).sum()), "false_detections": int((idx < 0).sum()),
+         "clipped": int(pulses.clipped[idx >= 0].sum()),
+         "snr_measured_db": {"per_pulse": np.round(snr, 2).tolist(),
+                             "median_error_db": float(np.nanmedian(snr - truth.snr_db[idx[keep]])),
+                             "below_min_snr": int(np.sum(snr < frontend.MIN_SNR_DB))},
          "frontend_phi": {"median": float(np.median(phi)), "max": float(phi.max()), "per_pulse": phi.round(5).tolist()},
          "cascade": {**scores(est.range_km, est.depth_m, truth, idx[keep]), "seconds_per_pulse": cascade_s / keep.sum()}}
     if ds is not None:
@@ -262,7 +270,7 @@ def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: i
         if len(pick):
             fo = [focalize(mags[i], space, x0=space.start(ex, i), seed=i, ssp=space.start_ssp(ex, i)) for i in pick]
             m["mfp_focalized"] = {**scores(np.array([f.range_m for f in fo]) / 1e3, np.array([f.depth_m for f in fo]),
-                                           truth, idx[keep][pick]),
+                                           truth, idx[keep][pick], of=len(pick)),
                                   "seconds_per_pulse": float(np.mean([f.seconds for f in fo])),
                                   "evaluations": [f.evaluations for f in fo], "phi": [f.phi for f in fo]}
     write_estimates(wav.parent / "trial.csv", m, truth)
@@ -300,7 +308,9 @@ def trial_markdown(m: dict) -> str:
              f"seabed off the grid: " + ", ".join(f"{k} {v:.4g}" for k, v in m["seabed"].items()) + "; "
              f"water depth {m['water_depth_m'][0]:.1f}-{m['water_depth_m'][1]:.1f} m along the track (range-dependent, "
              f"adiabatic modes), receiver moored at {m['receiver_depth_m']:.1f} m; in-band SNR {m['snr_db'][0]:g} to "
-             f"{m['snr_db'][1]:g} dB over 3-16 km. Eq. 14 between each measured pulse and its noiseless spectrum "
+             f"{m['snr_db'][1]:g} dB over 3-16 km (estimated from each pulse's preceding noise: median error "
+             f"{m['snr_measured_db']['median_error_db']:+.2f} dB; {m['snr_measured_db']['below_min_snr']} pulses below "
+             f"{frontend.MIN_SNR_DB:g} dB). Eq. 14 between each measured pulse and its noiseless spectrum "
              f"(front end and noise alone): median {m['frontend_phi']['median']:.3f}, worst {m['frontend_phi']['max']:.3f}.", "",
              "| method | pulses | range MAE km (paper) | depth MAE m (paper) | range error < 1.5 km % (paper) | "
              "depth error < 10 m % (paper) | s per pulse |", "|---|---|---|---|---|---|---|"]
@@ -313,7 +323,8 @@ def trial_markdown(m: dict) -> str:
                      f"{s['depth_mae_m']:.1f}{ref(p['depth_mae_m'])} | {s['range_below_1p5_km_percent']:.1f}"
                      f"{ref(p['fraction_range_error_below_1p5_km_percent'])} | {s['depth_below_10_m_percent']:.1f}"
                      f"{ref(p['fraction_depth_error_below_10_m_percent'])} | {s['seconds_per_pulse']:.3g} |")
-    lines += ["", "The paper's numbers are from the real Yellow Sea recording with its full-size models and SAGA; these are "
+    lines += ["", f"MAEs are over the pulses each method localized; the percentages are over all {m['pulses']} "
+              "pulses emitted, so a missed pulse counts as a failure.", "", "The paper's numbers are from the real Yellow Sea recording with its full-size models and SAGA; these are "
               "from a simulated recording (infer/trial.py says what stands in for what) and this bundle's models.", "",
               *[f"![{f}]({f})" for f in m.get("figures", [])], ""]
     return "\n".join(lines)

@@ -62,9 +62,9 @@ def test_synthesis_refuses_frequencies_off_its_grid():
         frontend.synthesize([100.25], [1.0], FS, int(2 * FS))
 
 
-@pytest.mark.parametrize("case", ["silent", "clipped", "full-scale", "low-fs", "short-window", "no-pulse", "fs-for-wav",
+@pytest.mark.parametrize("case", ["silent", "clipped", "low-fs", "short-window", "no-pulse", "fs-for-wav",
                                   "npy-without-fs", "stereo", "wav-header-cut", "wav-data-cut", "empty-spectra",
-                                  "npy-cut"])
+                                  "npy-cut", "clips-ragged", "clips-threshold", "clips-on-spectra", "min-snr"])
 def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, tmp_path, capsys):
     from scipy.io import wavfile
 
@@ -87,16 +87,22 @@ def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, 
         extra = []
     elif case == "stereo":
         x = np.stack([x, x], axis=1)
-    if case in ("full-scale", "fs-for-wav", "wav-header-cut", "wav-data-cut"):
+    elif case == "clips-ragged":  # 20 s and one sample: not a whole number of 2-s clips
+        x, extra = np.append(x, 0.0), extra + ["--clips"]
+    elif case == "clips-threshold":
+        extra += ["--clips", "--threshold-db", "6"]
+    elif case == "min-snr":
+        extra += ["--min-snr-db", "-40"]
+    if case in ("fs-for-wav", "wav-header-cut", "wav-data-cut"):
         path = tmp_path / "rec.wav"
-        pcm = np.round(x / np.abs(x).max() * (32767 if case == "full-scale" else 16000)).astype(np.int16)
+        pcm = np.round(x / np.abs(x).max() * 16000).astype(np.int16)
         wavfile.write(path, int(FS), pcm)
         extra = ["--fs", str(FS)] if case == "fs-for-wav" else []
         if case.startswith("wav-"):  # a header cut inside its fmt chunk, or the data chunk cut short
             path.write_bytes(path.read_bytes()[:24 if case == "wav-header-cut" else 20_000])
-    elif case == "empty-spectra":  # zero samples of the bundle's 101 frequencies
-        np.save(path, np.zeros((0, 101), np.float32))
-        extra = []
+    elif case in ("empty-spectra", "clips-on-spectra"):  # zero samples of the bundle's 101 frequencies; spectra
+        np.save(path, np.zeros((0, 101), np.float32) if case == "empty-spectra" else np.ones((3, 101), np.float32))
+        extra = [] if case == "empty-spectra" else ["--clips"]
     else:
         np.save(path, x)
         if case == "npy-cut":
@@ -128,3 +134,99 @@ def test_a_recording_is_localized_pulse_by_pulse(tiny_bundle, tmp_path, capsys):
     assert len(rows) == 2 and 4.0 - frontend.PRE_S <= rows[0]["onset_s"] <= 4.3 and 17.0 - frontend.PRE_S <= rows[1]["onset_s"] <= 17.3
     assert all(r["window_start_s"] == round(r["onset_s"] - frontend.PRE_S, 3) for r in rows)
     assert rows[0]["range_km"] == rows[1]["range_km"]  # the same pulse twice: the same estimate
+
+
+def pulse_train(times_s, total_s, seed=3, noise=1e-3, delay_s=0.3):
+    """A recording of the same transient (a delay_s into its window) at each of times_s, plus white noise
+    of `noise` times the transient's peak."""
+    n = int(frontend.PULSE_S * FS)
+    f = np.arange(160, 441) / 2.0
+    pulse = frontend.synthesize(f, smooth_spectrum(f) * np.exp(-2j * np.pi * f * delay_s), FS, n)
+    x = np.zeros(int(total_s * FS))
+    for t in times_s:
+        x[int(t * FS):int(t * FS) + n] += pulse
+    return x + noise * np.abs(pulse).max() * np.random.default_rng(seed).standard_normal(len(x)), pulse
+
+
+def localize(bundle, path, out, *extra):
+    import json
+
+    from infer.cli import main
+    assert main(["localize", "--models", str(bundle), "--input", str(path), "--out", str(out), *extra]) == 0
+    return json.loads(out.read_text())["samples"]
+
+
+def test_a_clipped_pulse_is_flagged_and_left_out_the_rest_localized(tiny_bundle, tmp_path):
+    from scipy.io import wavfile
+    x, _ = pulse_train((4.0, 17.0, 30.0), 40.0)
+    x /= np.abs(x).max()
+    x[int(17.0 * FS):int(19.0 * FS)] *= 1.6  # the second pulse overdrives the recorder
+    pcm = np.round(np.clip(x, -1, 1) * 32767).astype(np.int16)
+    wavfile.write(tmp_path / "rec.wav", int(FS), pcm)
+    rows = localize(tiny_bundle, tmp_path / "rec.wav", tmp_path / "r.json")
+    assert [r["flag"] for r in rows] == ["", "clipped", ""]
+    assert rows[1]["range_km"] is None and rows[1]["depth_lo_m"] is None
+    assert rows[0]["range_km"] == rows[2]["range_km"] is not None  # the same pulse twice: the same estimate
+    csv_rows = (tmp_path / "r.csv").read_text().splitlines()
+    assert len(csv_rows) == 4 and ",clipped," in csv_rows[2]
+
+
+def test_a_recording_at_full_scale_and_a_24_bit_wav_are_localized_like_the_float_series(tiny_bundle, tmp_path):
+    import wave
+    from scipy.io import wavfile
+    x, _ = pulse_train((4.0, 17.0), 30.0)
+    x /= np.abs(x).max()  # normalized to 0 dBFS: one sample at full scale is no clipping
+    np.save(tmp_path / "rec.npy", x)
+    wavfile.write(tmp_path / "rec16.wav", int(FS), np.round(x * 32767).astype(np.int16))
+    pcm24 = np.round(x * (2 ** 23 - 1)).astype(np.int64)
+    with wave.open(str(tmp_path / "rec24.wav"), "wb") as w:  # 24-bit PCM, three bytes a sample
+        w.setnchannels(1), w.setsampwidth(3), w.setframerate(int(FS))
+        w.writeframes(b"".join(int(v).to_bytes(3, "little", signed=True) for v in pcm24))
+    ref = frontend.pulses(x, FS, FREQS)
+    for name, tol in (("rec16.wav", 1e-3), ("rec24.wav", 1e-6)):
+        got = frontend.pulses(*frontend.read_recording(tmp_path / name), FREQS)
+        assert not got.clipped.any()
+        scale = np.abs(got.spectra).max() / np.abs(ref.spectra).max()
+        np.testing.assert_allclose(np.abs(got.spectra) / scale, np.abs(ref.spectra), atol=tol * np.abs(ref.spectra).max())
+    want = localize(tiny_bundle, tmp_path / "rec.npy", tmp_path / "f.json", "--fs", str(FS))
+    got = localize(tiny_bundle, tmp_path / "rec24.wav", tmp_path / "w.json")
+    assert [r["range_km"] for r in got] == [r["range_km"] for r in want] and [r["flag"] for r in got] == ["", ""]
+
+
+def test_each_pulse_snr_is_measured_from_the_noise_before_it_and_low_ones_flagged(tiny_bundle, tmp_path):
+    n = int(frontend.PULSE_S * FS)
+    times, snr_want = (1.0, 14.0, 27.0, 40.0, 53.0), 12.0
+    x, pulse = pulse_train(times, 60.0, noise=0.0)
+    signal = np.sum(np.abs(frontend.dft(pulse[None], FS, FREQS)) ** 2)
+    # white noise of variance s2 gives E|N(f)|^2 = 4 s2 / n: scale it to the wanted in-band SNR (Eq. 13)
+    s2 = signal / (len(FREQS) * 10 ** (snr_want / 10)) * n / 4
+    x += np.sqrt(s2) * np.random.default_rng(5).standard_normal(len(x))
+    got = frontend.pulses(x, FS, FREQS)
+    assert len(got.snr_db) == 5 and np.isnan(got.snr_db[0])  # the first pulse has no window of noise before it
+    assert np.all(np.abs(got.snr_db[1:] - snr_want) < 1.0) and abs(np.mean(got.snr_db[1:]) - snr_want) < 0.3
+    np.save(tmp_path / "rec.npy", x)
+    rows = localize(tiny_bundle, tmp_path / "rec.npy", tmp_path / "r.json", "--fs", str(FS), "--min-snr-db", "13")
+    assert rows[0]["snr_db"] is None and [r["flag"] for r in rows] == [""] + ["low-snr"] * 4
+    rows = localize(tiny_bundle, tmp_path / "rec.npy", tmp_path / "r.json", "--fs", str(FS))  # default 15 dB
+    assert [r["snr_db"] for r in rows[1:]] == pytest.approx(got.snr_db[1:], abs=0.01)
+
+
+def test_pre_cut_clips_are_each_one_pulse_window(tiny_bundle, tmp_path):
+    from scipy.io import wavfile
+    x, _ = pulse_train((4.0, 17.0, 30.0), 40.0)
+    found = frontend.pulses(x, FS, FREQS)
+    n = int(frontend.PULSE_S * FS)
+    cut = np.stack([x[int(round(s * FS)):int(round(s * FS)) + n] for s in found.start_s])
+    got = frontend.clips(cut, FS, FREQS)
+    np.testing.assert_allclose(got.spectra, found.spectra)
+    assert np.isnan(got.snr_db).all() and np.isnan(got.onset_s).all() and not got.clipped.any()
+    # a single 2-s clip (the paper's format: the median block is the pulse) and a 1-D run of clips
+    np.save(tmp_path / "clips.npy", cut)
+    wavfile.write(tmp_path / "one.wav", int(FS), np.round(cut[0] / np.abs(cut[0]).max() * 20000).astype(np.int16))
+    rows = localize(tiny_bundle, tmp_path / "clips.npy", tmp_path / "c.json", "--fs", str(FS), "--clips")
+    assert len(rows) == 3 and all(r["snr_db"] is None and "onset_s" not in r for r in rows)
+    assert [r["window_start_s"] for r in rows] == [0.0, 2.0, 4.0]
+    one = localize(tiny_bundle, tmp_path / "one.wav", tmp_path / "o.json", "--clips")
+    assert len(one) == 1 and one[0]["range_km"] == rows[0]["range_km"]
+    np.save(tmp_path / "run.npy", cut.ravel())
+    assert localize(tiny_bundle, tmp_path / "run.npy", tmp_path / "r.json", "--fs", str(FS), "--clips") == rows

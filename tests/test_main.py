@@ -4,10 +4,12 @@ rerun resumes every stage."""
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from conftest import ray_env
 
+from datagen.common.progress import Throttle
 from datagen.dataset.verify import verify
 from oceanloc.console import is_noise
 
@@ -19,7 +21,9 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     env = ray_env(tmp_path / "home", RAY_AUTH_MODE="disabled")
     out = tmp_path / "tiny"
     cmd = [sys.executable, "-m", "oceanloc", "run", "--out", str(out), "--max-steps", "3", "--focalize", "0"]
+    t0 = time.monotonic()
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)
+    wall = time.monotonic() - t0
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
     assert "generate: done, 38 shards (0 reused)" in r.stderr
     assert f"verify: every shard of {out / 'data'} matches its manifest" in r.stderr
@@ -39,7 +43,12 @@ def test_main_job_chains_generation_and_training_and_resumes(tmp_path):
     # the screen holds the project's lines; the log beside the outputs holds everything
     log = out / "oceanloc.log"
     assert not [line for line in (r.stdout + r.stderr).splitlines() if is_noise(line)]
-    assert f"is in {log}" in r.stderr and len((r.stdout + r.stderr).splitlines()) <= 120
+    # progress lines (count, rate, ETA) come at most one per Throttle period per loop, so their number
+    # grows with the machine's slowness: bounded by the run's time; every other line is counted
+    screen = (r.stdout + r.stderr).splitlines()
+    progress = [line for line in screen if "ETA" in line]
+    assert f"is in {log}" in r.stderr and len(screen) - len(progress) <= 90, len(screen) - len(progress)
+    assert len(progress) <= wall / Throttle().seconds + 60, (len(progress), wall)
     text = log.read_text()
     assert "fit ResNet50-1: step 3/3" in text and "GPU available: False" in text and "139,392" in text
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env, timeout=900)

@@ -24,9 +24,8 @@ def sweep_file(tmp_path, variants, models=("ResNet50-2-2-R",)):
     return p
 
 
-def test_a_sweep_trains_each_variant_scores_it_and_keeps_what_is_done(tiny_dataset, tmp_path):
+def test_a_sweep_trains_each_variant_and_scores_it(tiny_dataset, tmp_path):
     data = tiny_dataset[0]
-    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     s = sweep_file(tmp_path, {"base": {}, "smooth": {"loss": {"label_smoothing": 0.2}, "optimizer": {"lr": 1.0e-2}}})
     out = tmp_path / "sweep"
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 4)
@@ -40,8 +39,7 @@ def test_a_sweep_trains_each_variant_scores_it_and_keeps_what_is_done(tiny_datas
     assert written["loss"] == {"label_smoothing": 0.2} and written["optimizer"] == {"lr": 1.0e-2}
     assert written["validation"] == {"every_n_steps": 2}  # common, merged into each variant
     assert "| smooth | ResNet50-2-2-R | 4 |" in (out / "sweep.md").read_text()
-    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 4)
-    assert r.returncode == 0 and r.stderr.count("finished, kept") == 2 and "fit ResNet50" not in r.stderr
+    # what is done is kept: the mismatch test below reruns a finished sweep
 
 
 def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_dataset, tiny_suite, tmp_path):
@@ -51,7 +49,6 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
 
     from datagen.dataset.suite import read_suite
     data = tiny_dataset[0]
-    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     s = sweep_file(tmp_path, {"base": {}}, models=("ResNet50-1", "ResNet50-2-2-R"))
     out = tmp_path / "sweep"
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)

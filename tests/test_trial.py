@@ -37,6 +37,10 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     assert m["receiver_depth_m"] == pytest.approx(b["water_depth_m"][0] - 0.2, abs=1e-3)  # the profile is kept to 1 mm
     np.testing.assert_allclose(rows["water_depth_m"], np.interp(rows["range_km"], b["range_km"], b["water_depth_m"]), atol=1e-3)
     assert rows["snr_db"][0] > rows["snr_db"][-1]  # noise grows with range
+    # each pulse's SNR, estimated from the noise before it, is the SNR the pulse was made with
+    snr = m["snr_measured_db"]
+    assert abs(snr["median_error_db"]) < 0.5 and np.all(np.abs(np.array(snr["per_pulse"]) - rows["snr_db"]) < 1.0)
+    assert m["clipped"] == 0 and snr["below_min_snr"] == int(np.sum(np.array(snr["per_pulse"]) < 15))
     # the seabed is off the grid: no training environment has it
     from datagen.problem.grids import load_config
     axes = load_config("paper").grid.axes
