@@ -9,14 +9,17 @@ replica proportional to the measurement, 1 for an orthogonal one.
 - `exhaustive`: the replica database is a dataset's training shards (every environment of its grid at
   every stored range and depth). With unit-norm rows, Eq. 14 of every (sample, replica) pair is one
   matrix product, 1 - (P Q^T)^2, done shard record by record; the best replica per sample is kept
-  as a running maximum, so memory stays at one record's replicas.
+  as a running maximum, so memory stays at one record's replicas. `ReplicaBank` holds the features
+  of every replica instead (computed once, 4 F bytes each), so one sample costs one matrix-vector
+  product: what its one-sample latency is measured on.
 - `focalize`: focalized MFP as SAGA runs it, over the ten parameters it searched (the eight
   environment parameters of Table 2 plus source range and depth), with
   scipy.optimize.differential_evolution driving the normal-mode engine (datagen.physics.modes, datagen.physics.field):
   every candidate is one mode solve at the measurement's frequencies. `x0` may start it from the
-  exhaustive search's best replica (Space.start). Bounds (Space.bounds): the config's grid span where Table 2
-  varies a parameter; where it fixes one (basement density and attenuation), the span of that value
-  and of the config's validation and test environments; range and depth over the grid's positions.
+  exhaustive search's best replica (Space.start). Bounds (Space.bounds): the training prior alone, the
+  grid's span of each parameter, so one the grid fixes (basement density and attenuation) is held at
+  its value, as the replicas and the networks hold it; range and depth over the grid's positions.
+  Nothing of the validation or test environments enters.
 """
 from __future__ import annotations
 
@@ -84,68 +87,119 @@ def best_matches(mags, replicas, n_f: int = N_F, progress: bool = True) -> Match
     t0 = time.perf_counter()
     throttle = Throttle()
     p = unit_rows(features(np.asarray(mags), n_f))
-    n = len(p)
-    best = np.full(n, -1.0, np.float32)
-    r, z, env = np.zeros(n), np.zeros(n), np.full(n, -1, np.int64)
-    seen = 0
+    best = _Best(len(p))
     for block in replicas:
         if len(block) == 2:
             if progress and throttle.due(final=block[0] == block[1]):
                 (done, total), dt = block, time.perf_counter() - t0
-                print(f"mfp exhaustive: {done}/{total}, {seen:,} replicas x {n} samples, "
-                      f"{seen * n / max(dt, 1e-9):,.0f} pairs/s, ETA {dt / done * (total - done):.0f} s",
+                print(f"mfp exhaustive: {done}/{total}, {best.seen:,} replicas x {len(p)} samples, "
+                      f"{best.seen * len(p) / max(dt, 1e-9):,.0f} pairs/s, ETA {dt / done * (total - done):.0f} s",
                       file=sys.stderr, flush=True)
             continue
         mag, ranges_m, depths_m, e = block
-        q = unit_rows(features(mag.reshape(-1, mag.shape[-1]), n_f))
-        c = p @ q.T
+        best.update(p @ unit_rows(features(mag.reshape(-1, mag.shape[-1]), n_f)).T, *_positions(ranges_m, depths_m), e)
+    return best.matches(time.perf_counter() - t0)
+
+
+def _positions(ranges_m, depths_m) -> tuple[np.ndarray, np.ndarray]:
+    """(range, depth) of each replica of a (Z, R) record, in its row-major order."""
+    z, r = np.meshgrid(np.asarray(depths_m, float), np.asarray(ranges_m, float), indexing="ij")
+    return r.ravel(), z.ravel()
+
+
+class _Best:
+    """The running best replica of each of n samples over blocks of replicas."""
+
+    def __init__(self, n: int):
+        self.c = np.full(n, -1.0, np.float32)
+        self.r, self.z, self.env = np.zeros(n), np.zeros(n), np.full(n, -1, np.int64)
+        self.seen = 0
+
+    def update(self, c: np.ndarray, ranges_m, depths_m, env):
+        """c (n, M): each sample's correlation with M replicas at ranges_m, depths_m (M,) of env
+        (an index, or (M,) indices)."""
         c *= c
         j = c.argmax(axis=1)
-        top = c[np.arange(n), j]
-        better = top > best
+        top = c[np.arange(len(c)), j]
+        better = top > self.c
         if better.any():
-            zi, ri = np.unravel_index(j[better], mag.shape[:2])
-            best[better], env[better] = top[better], e
-            r[better], z[better] = ranges_m[ri], depths_m[zi]
-        seen += len(q)
-    return Matches(r, z, env, 1.0 - best.astype(np.float64), time.perf_counter() - t0, seen)
+            jb = j[better]
+            self.c[better] = top[better]
+            self.env[better] = env[jb] if np.ndim(env) else env
+            self.r[better], self.z[better] = ranges_m[jb], depths_m[jb]
+        self.seen += c.shape[1]
+
+    def matches(self, seconds: float) -> Matches:
+        return Matches(self.r, self.z, self.env, 1.0 - self.c.astype(np.float64), seconds, self.seen)
+
+
+class ReplicaBank:
+    """The replica database held as features: every replica's Eqs. 2-4 as a unit-norm float32 row,
+    computed once, so a sample's exhaustive search is one matrix-vector product over the bank and an
+    argmax (what a one-sample latency is measured on: bench/baselines.py). Memory: 4 F bytes a
+    replica (the paper grid's 798.7 M: 323 GB), against `best_matches`, which recomputes the features
+    on every pass and holds one record."""
+
+    CHUNK = 1 << 18  # replicas per product: bounds the (samples, chunk) correlations
+
+    def __init__(self, blocks, n_f: int = N_F):
+        q, r, z, env = [], [], [], []
+        for block in blocks:
+            if len(block) == 2:
+                continue
+            mag, ranges_m, depths_m, e = block
+            q.append(unit_rows(features(mag.reshape(-1, mag.shape[-1]), n_f)))
+            rr, zz = _positions(ranges_m, depths_m)
+            r.append(rr.astype(np.float32)), z.append(zz.astype(np.float32)), env.append(np.full(len(rr), e, np.int32))
+        if not q:
+            raise ConfigError("replicas", 0, "at least one block of replicas")
+        self.q, self.range_m, self.depth_m, self.env = (np.concatenate(a) for a in (q, r, z, env))
+        self.n_f = n_f
+
+    @classmethod
+    def of_dataset(cls, dataset, n_f: int = N_F) -> "ReplicaBank":
+        return cls(((rec.mag, rec.ranges_m, rec.depths_m, rec.env) for rel in dataset.shards()
+                    for rec in dataset.read_shard(rel)), n_f)
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def best(self, mags) -> Matches:
+        """The best replica of each sample (magnitudes (N, F) or (F,)): the same answer as best_matches."""
+        t0 = time.perf_counter()
+        p = unit_rows(features(np.atleast_2d(np.asarray(mags)), self.n_f))
+        best = _Best(len(p))
+        for i in range(0, len(self.q), self.CHUNK):
+            s = slice(i, i + self.CHUNK)
+            best.update(p @ self.q[s].T, self.range_m[s], self.depth_m[s], self.env[s])
+        return best.matches(time.perf_counter() - t0)
 
 
 @dataclass(frozen=True)
 class Space:
-    """What focalization searches: the grid (its axes and the shared fixed fields), the positions,
-    the frequencies, and the validation and test environments that widen the bounds of the
-    parameters the grid fixes."""
+    """What focalization searches: the grid (its axes and the shared fixed fields: the training
+    prior), the positions and the frequencies. Nothing of the validation or test environments."""
 
     grid: EnvironmentGrid
-    envs: tuple
     freqs_hz: np.ndarray
     ranges_m: np.ndarray
     depths_m: np.ndarray
 
     @classmethod
     def of_config(cls, config) -> "Space":
-        return cls(config.grid, (config.validation, *config.test_cases.values()), config.freqs_hz,
-                   config.ranges_m, config.source_depths_m)
+        return cls(config.grid, config.freqs_hz, config.ranges_m, config.source_depths_m)
 
     @classmethod
     def of_dataset(cls, info: dict) -> "Space":
         """From a dataset's dataset.json (datagen.dataset.manifest.read_dataset)."""
-        from datagen.physics.environment import Environment
-        envs = tuple(Environment.from_dict(e) for e in info["eval_environments"].values())
         prior = info.get("ssp_prior")
         grid = EnvironmentGrid(info["grid_axes"], info["fixed"], prior and ProfilePrior.from_dict(prior, "ssp_prior"))
-        return cls(grid, envs, np.asarray(info["freqs_hz"]),
-                   np.asarray(info["ranges_m"]), np.asarray(info["source_depths_m"]))
+        return cls(grid, np.asarray(info["freqs_hz"]), np.asarray(info["ranges_m"]), np.asarray(info["source_depths_m"]))
 
     def bounds(self) -> list[tuple[float, float]]:
-        """(lo, hi) of each of PARAMETERS (m, m/s, g/cm3, dB/wavelength)."""
-        out = []
-        for name in ENV_FIELDS:
-            axis = self.grid.axes[name]
-            vals = [float(axis[0]), float(axis[-1])] if len(axis) > 1 else [float(axis[0])] + [
-                getattr(e, name) for e in self.envs]
-            out.append((min(vals), max(vals)))
+        """(lo, hi) of each of PARAMETERS (m, m/s, g/cm3, dB/wavelength): the grid's span, so a
+        parameter the grid fixes is held at its value (lo == hi), as the replicas hold it."""
+        out = [(float(self.grid.axes[name].min()), float(self.grid.axes[name].max())) for name in ENV_FIELDS]
         return out + [(float(self.ranges_m[0]), float(self.ranges_m[-1])),
                       (float(self.depths_m[0]), float(self.depths_m[-1]))]
 

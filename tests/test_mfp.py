@@ -41,6 +41,30 @@ def test_exhaustive_finds_the_exact_replica(tiny_dataset):
     assert np.all(found.phi < 1e-5)
 
 
+def test_the_replica_bank_answers_what_the_pass_over_the_shards_answers(tiny_dataset, monkeypatch):
+    """Features computed once (ReplicaBank) or on every pass (exhaustive): the same best replica, for one
+    sample and for a batch, with the bank cut into products that split records."""
+    from datagen.dataset.dataset import Dataset
+    from infer.mfp import ReplicaBank
+    ds = Dataset(tiny_dataset[0])
+    bank = ReplicaBank.of_dataset(ds)
+    assert len(bank) == sum(r["samples"] for r in ds.shard_rows()) and bank.q.dtype == np.float32
+    np.testing.assert_allclose(np.linalg.norm(bank.q, axis=1), 1, rtol=1e-5)
+    rng = np.random.default_rng(4)
+    rec = next(iter(ds.read_shard(ds.shards()[7])))
+    mags = rec.mag.reshape(-1, rec.mag.shape[-1])[rng.choice(rec.mag.shape[0] * rec.mag.shape[1], 6)].astype(np.float32)
+    mags = mags * rng.uniform(0.8, 1.2, mags.shape)  # off the replicas: the best is a real search
+    want = exhaustive(ds, mags, progress=False)
+    monkeypatch.setattr(ReplicaBank, "CHUNK", 1000)  # 5,730 replicas a record: products split records
+    got = bank.best(mags)
+    np.testing.assert_allclose(got.phi, want.phi, atol=1e-6)
+    assert got.env.tolist() == want.env.tolist() and got.replicas == want.replicas
+    np.testing.assert_array_equal(got.range_m, want.range_m)
+    np.testing.assert_array_equal(got.depth_m, want.depth_m)
+    one = [bank.best(m) for m in mags]  # one sample at a time, as the latency is measured
+    assert [o.env[0] for o in one] == want.env.tolist() and [o.range_m[0] for o in one] == want.range_m.tolist()
+
+
 def test_focalization_recovers_a_known_environment_and_position():
     from datagen.physics.field import pressure
     from datagen.problem.grids import load_config
@@ -89,6 +113,24 @@ def test_baseline_options_need_the_baseline(tiny_bundle, tiny_dataset, tmp_path)
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and r.stderr.strip().startswith("error: --replicas/--focalize")
     assert not (tmp_path / "r").exists()
+
+
+def test_focalization_bounds_are_the_training_prior_alone():
+    """The grid's span of each parameter; one the grid fixes is held at its value; the validation and
+    test environments (moved far here) change nothing."""
+    import dataclasses
+
+    from datagen.problem.grids import load_config
+    from infer.mfp import ENV_FIELDS
+    config = load_config("paper")
+    box = dict(zip(PARAMETERS, Space.of_config(config).bounds()))
+    assert box["sediment_thickness_m"] == (2.0, 30.0) and box["range_m"] == (1000.0, 20000.0)  # Table 2
+    fixed = [n for n in ENV_FIELDS if len(config.grid.axes[n]) == 1]
+    assert fixed == ["basement_density_g_cm3", "basement_attenuation_db_wl"]
+    assert all(box[n][0] == box[n][1] == config.grid.axes[n][0] for n in fixed)
+    far = {k: v.replace(basement_density_g_cm3=2.6, basement_attenuation_db_wl=0.9) for k, v in config.test_cases.items()}
+    moved = dataclasses.replace(config, test_cases=far, validation=config.validation.replace(basement_density_g_cm3=1.2))
+    assert Space.of_config(moved).bounds() == Space.of_config(config).bounds()
 
 
 def test_focalization_starts_from_a_match_on_the_bounds():
