@@ -13,6 +13,10 @@ winner is the method whose MAE is lower with the difference's interval excluding
 Coverage of the cascade's 90 % intervals with Wilson intervals: truths are continuous positions,
 so a class-centre interval cannot pass by sitting on the grid.
 
+With --focalize N, focalized MFP (infer.mfp.focalize: bounds from the training prior alone, started
+from each sample's exhaustive match) runs on N samples spread over each factor, and all three methods
+are scored on those same samples, with the Eq. 14 focalization reached beside its errors.
+
 Times are throughput, both methods batched over every sample of the suite on this machine (the
 cascade in one call; the search in one pass over the replicas shared by all samples), so they are
 seconds per sample of a batch, not the latency of one sample alone.
@@ -58,9 +62,12 @@ def coverage(lo, hi, truth) -> dict:
             "mean_width": float(np.mean(hi - lo))}
 
 
-def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replicas=None) -> dict:
+def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replicas=None, focalize_n: int = 0,
+                   budget: dict | None = None) -> dict:
     """Score the bundle's cascade and the exhaustive search over the replicas (default: data's training
-    shards) on every factor of the suite; writes OUT/mismatch.{json,md,png} and returns the metrics."""
+    shards) on every factor of the suite, and focalized MFP on focalize_n samples of each factor
+    (`budget`: infer.mfp.focalize's popsize and maxiter, default its own); writes
+    OUT/mismatch.{json,md,png} and returns the metrics."""
     from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
     from datagen.problem.labels import label
@@ -81,6 +88,10 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     est = loc.localize(mags)
     net_s = (time.perf_counter() - t0) / len(mags)
     found = exhaustive(db, mags, loc.n_f)
+    if focalize_n:
+        from infer.mfp import Space
+        space = Space.of_dataset(db.info)
+        print(f"evaluate: focalized MFP on {focalize_n} samples of each of {len(names)} factors", file=sys.stderr, flush=True)
     m = {"bundle": str(models), "suite": str(suite_dir), "replicas": str(db.root), "replica_count": found.replicas,
          "seed": suite["seed"], "prior": suite["prior"],
          "seconds_per_sample_batched": {"networks": net_s, "mfp": found.seconds / len(mags)}, "factors": {}}
@@ -101,6 +112,8 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
             "range_winner": winner(dr), "depth_winner": winner(dz),
             "coverage_90": {"range": coverage(est.range_ci_km[s, 0], est.range_ci_km[s, 1], f.range_m / 1e3),
                             "depth": coverage(est.depth_ci_m[s, 0], est.depth_ci_m[s, 1], f.depth_m)}}
+        if focalize_n:
+            m["factors"][name]["focalized"] = focalized(f, s, est, found, space, focalize_n, budget or {})
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     m["figure"] = str(draw(m, out / "mismatch.png"))
@@ -108,6 +121,28 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     write_text(out / "mismatch.md", markdown(m))
     print(f"evaluate: {out / 'mismatch.json'}, {out / 'mismatch.md'}, {out / 'mismatch.png'}", file=sys.stderr)
     return m
+
+
+def focalized(f, s: slice, est, found, space, n: int, budget: dict) -> dict:
+    """Focalized MFP (infer.mfp.focalize, bounds from the training prior alone, started from the
+    exhaustive match) on n samples spread over one factor, and the cascade and the exhaustive search
+    on the same samples: each method's range and depth MAE there, with focalization's Eq. 14 reached
+    (its residual: 0 only for a replica the waveguide model can match), evaluations and seconds, one
+    sample per run."""
+    from infer.mfp import focalize
+    pick = np.unique(np.linspace(0, len(f.mag) - 1, n).round().astype(int))
+    at = np.arange(s.start, s.stop)[pick]  # the samples' places among all the suite's
+    runs = [focalize(f.mag[i], space, x0=space.start(found, k), seed=int(k), ssp=space.start_ssp(found, k), **budget)
+            for i, k in zip(pick, at)]
+
+    def errors(r_m, z_m) -> dict:
+        return {"range_mae_km": float(np.mean(np.abs(np.asarray(r_m) - f.range_m[pick])) / 1e3),
+                "depth_mae_m": float(np.mean(np.abs(np.asarray(z_m) - f.depth_m[pick])))}
+    return {"samples": pick.tolist(), "networks": errors(est.range_km[at] * 1e3, est.depth_m[at]),
+            "mfp": errors(found.range_m[at], found.depth_m[at]),
+            "mfp_focalized": {**errors([r.range_m for r in runs], [r.depth_m for r in runs]),
+                              "phi": [round(r.phi, 5) for r in runs], "evaluations": [r.evaluations for r in runs],
+                              "seconds_per_sample": float(np.mean([r.seconds for r in runs]))}}
 
 
 def strengths(suite: dict, factor: str, env) -> np.ndarray:
@@ -213,6 +248,19 @@ def markdown(m: dict) -> str:
     lines += ["", f"Seconds per sample, batched over all {sum(f['samples'] for f in m['factors'].values()):,} "
               f"samples (throughput, not one sample's latency): networks {s['networks']:.2g}, "
               f"exhaustive MFP {s['mfp']:.2g}.", ""]
+    foc = {name: f["focalized"] for name, f in m["factors"].items() if "focalized" in f}
+    if foc:
+        lines += ["Focalized MFP (bounds from the training prior alone, started from the exhaustive match) on a few "
+                  "samples of each factor, every method scored on those same samples; Eq. 14 reached is its residual "
+                  "(median), seconds are one sample's run:", "",
+                  "| factor | samples | range MAE km networks | exhaustive | focalized | depth MAE m networks | "
+                  "exhaustive | focalized | Eq. 14 reached | s per sample |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for name, f in foc.items():
+            n, e, q = f["networks"], f["mfp"], f["mfp_focalized"]
+            lines.append(f"| {name} | {len(f['samples'])} | {n['range_mae_km']:.2f} | {e['range_mae_km']:.2f} | "
+                         f"{q['range_mae_km']:.2f} | {n['depth_mae_m']:.1f} | {e['depth_mae_m']:.1f} | "
+                         f"{q['depth_mae_m']:.1f} | {np.median(q['phi']):.3f} | {q['seconds_per_sample']:.3g} |")
+        lines.append("")
     return "\n".join(lines)
 
 

@@ -175,6 +175,30 @@ def test_the_suite_scores_both_methods_on_the_same_samples(suite, tiny_bundle, t
     assert bad.returncode == 2 and bad.stderr.startswith("error: --mismatch") and not (tmp_path / "x").exists()
 
 
+def test_focalization_runs_on_the_same_samples_as_the_other_methods(suite, tiny_bundle, tiny_dataset, tmp_path):
+    from datagen.dataset.suite import read_suite
+    from infer.mismatch import evaluate_suite
+    m = evaluate_suite(tiny_bundle, tiny_dataset[0], suite, tmp_path / "r", focalize_n=2,
+                       budget={"popsize": 2, "maxiter": 1})
+    _, factors = read_suite(suite)
+    for name, f in m["factors"].items():
+        foc = f["focalized"]
+        assert foc["samples"] == [0, 63] and len(foc["mfp_focalized"]["phi"]) == 2
+        assert all(0 <= p <= 1 for p in foc["mfp_focalized"]["phi"]) and min(foc["mfp_focalized"]["evaluations"]) > 2
+        assert json.loads((tmp_path / "r" / "mismatch.json").read_text())["factors"][name]["focalized"] == foc
+    # the subset is the same samples for every method: the cascade and the search run on those two alone
+    from datagen.dataset.dataset import Dataset
+    from infer.cascade import Localizer
+    from infer.mfp import exhaustive
+    f, foc = factors["seabed"], m["factors"]["seabed"]["focalized"]
+    est = Localizer(tiny_bundle).localize(f.mag[[0, 63]])
+    ex = exhaustive(Dataset(tiny_dataset[0]), f.mag[[0, 63]], progress=False)
+    assert foc["networks"]["range_mae_km"] == pytest.approx(np.mean(np.abs(est.range_km * 1e3 - f.range_m[[0, 63]])) / 1e3)
+    assert foc["mfp"]["depth_mae_m"] == pytest.approx(np.mean(np.abs(ex.depth_m - f.depth_m[[0, 63]])))
+    text = (tmp_path / "r" / "mismatch.md").read_text()
+    assert "Focalized MFP" in text and all(f"| {name} | 2 |" in text for name in FEW)
+
+
 def test_winner_needs_an_interval_that_excludes_zero():
     from infer.mismatch import paired_interval, winner
     rng = np.random.default_rng(0)

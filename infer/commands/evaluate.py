@@ -22,24 +22,28 @@ def add_arguments(p):
     p.add_argument("--baseline", choices=("mfp",), default=None, help="also run the matched-field baselines (infer.mfp)")
     p.add_argument("--replicas", default=None, help="--baseline mfp or --suite mismatch: the replica database "
                    "(default: --data's training shards)")
-    p.add_argument("--focalize", type=int, default=1, metavar="N",
-                   help="--baseline mfp: focalized MFP on N samples per case (default 1; about 30 s each)")
+    p.add_argument("--focalize", type=int, default=None, metavar="N",
+                   help="focalized MFP on N samples per case with --baseline mfp (default 1), or per factor with "
+                        "--suite mismatch (default 0); about 30 s each")
 
 
 def run(args) -> int:
     if args.suite == "mismatch":
         if not args.mismatch:
             raise ConfigError("--mismatch", None, "a suite directory (python -m datagen mismatch) with --suite mismatch")
-        if args.compare or args.baseline or args.focalize != 1:
-            raise ConfigError("--compare/--baseline/--focalize", args.compare or args.baseline or args.focalize,
+        if args.compare or args.baseline:
+            raise ConfigError("--compare/--baseline", args.compare or args.baseline,
                               "none with --suite mismatch (it always runs the exhaustive search beside the networks)")
+        from datagen.common.errors import check_range
+        n = int(check_range("--focalize", 0 if args.focalize is None else args.focalize, 0, 1000, unit="samples"))
         from infer.mismatch import evaluate_suite
-        evaluate_suite(args.models, args.data, args.mismatch, args.out, args.backend, args.replicas)
+        evaluate_suite(args.models, args.data, args.mismatch, args.out, args.backend, args.replicas, n)
         return 0
     if args.mismatch:
         raise ConfigError("--mismatch", args.mismatch, "given with --suite mismatch")
     from infer.evaluate import evaluate
-    if args.baseline is None and (args.replicas or args.focalize != 1):
+    if args.baseline is None and (args.replicas or args.focalize is not None):
         raise ConfigError("--replicas/--focalize", args.replicas or args.focalize, "given with --baseline mfp")
-    evaluate(args.models, args.data, args.out, args.backend, args.compare, args.baseline, args.replicas, args.focalize)
+    evaluate(args.models, args.data, args.out, args.backend, args.compare, args.baseline, args.replicas,
+             1 if args.focalize is None else args.focalize)
     return 0
