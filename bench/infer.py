@@ -32,9 +32,10 @@ Localizer's onnxruntime sessions run intra_op_num_threads=1.
 
 Goals: <= 10 ms per sample (the paper: 125 ms on one i7 core) and >= 1,000 samples/s per core.
 
-Baselines (bench/baselines.py), in the same run: seconds per sample of the cascade (torch arm) and of
-the matched-field baselines (infer.mfp: exhaustive over the tiny grid's replicas, extrapolated to the
-paper grid's; focalized on --focalize samples) on the same case-3 replicas.
+Baselines (bench/baselines.py), in the same run: the cascade (torch arm) and the matched-field
+baselines (infer.mfp) on the same case-3 samples, one sample's latency (exhaustive MFP with the
+replica features precomputed; the paper grid by a stated formula; focalized) and a batch's throughput
+in separate tables.
 
     python bench/infer.py                  # ~8-10 minutes on 2 cores; writes bench/results/infer.json
     python bench/infer.py --quick          # few calls, batch 256 only, prints only
@@ -60,7 +61,7 @@ from torch import nn
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from baselines import baselines  # noqa: E402  (bench/baselines.py)
+from baselines import baselines, print_baselines  # noqa: E402  (bench/baselines.py)
 from machine import cpu_model, forward_macs, git  # noqa: E402  (bench/machine.py)
 
 from datagen.problem.features import N_F, features
@@ -458,12 +459,7 @@ def print_result(res: dict) -> None:
         print(f"int8 accuracy, mini bundle, {c} [fp32, int8]: " + ", ".join(f"{k} {v}" for k, v in d.items()))
     if "missing" in mini:
         print(f"int8 accuracy, mini bundle: missing {mini['missing']} (make: {'; '.join(mini['make'])})")
-    b = res["baselines"]
-    ex, fo = b["mfp_exhaustive"], b["mfp_focalized"]
-    print(f"same case-3 samples: cascade (torch) {b['cascade_torch_s_per_sample']:.3g} s/sample; MFP exhaustive over "
-          f"{ex['replicas']:,} replicas {ex['s_per_sample']:.3g} s/sample ({ex['pairs_per_s']:,} pairs/s; paper grid "
-          f"extrapolated {ex['paper_grid_s_per_sample_extrapolated']:g} s); MFP focalized "
-          f"{fo['s_per_sample'] if fo['s_per_sample'] is not None else '-'} s/sample (paper: SAGA 600 s)")
+    print_baselines(res["baselines"])
     la = res["load_average"]
     print(f"{res['cpu']}, core {res['core']}, torch {res['torch']}, onnxruntime {res['onnxruntime']}; "
           f"load average {la['before_1_5_15min'][0]} -> {la['after_1_5_15min'][0]}; {res['wall_s']:.0f} s")
