@@ -80,6 +80,23 @@ def validation_features(bundle, data) -> dict[str, tuple[np.ndarray, np.ndarray]
     return out
 
 
+def noisy_features(bundle, data) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """name -> (features, true classes) of the dataset's noisy test sets (case3-snr*: a test environment
+    at the paper's SNRs), inside each model's interval: held out from the calibration, which sees only
+    the noiseless validation set. Empty where the dataset has no noisy set."""
+    from datagen.dataset.dataset import Dataset, validation_arrays
+    from train.bundle import spec_of
+    ds = Dataset(data)
+    sets = [s for s in ds.eval_sets if s.startswith("case3-snr")]
+    out = {}
+    for name, entry in bundle_models(bundle).items() if sets else ():
+        parts = [validation_arrays(ds, spec_of(entry), s)[:2] for s in sets]
+        x, y = np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+        if len(x):
+            out[name] = (x, y)
+    return out
+
+
 class Batches:
     """onnxruntime.quantization's CalibrationDataReader protocol over features x (N, F): {"features": (B, F)}
     batches, then None."""
@@ -146,10 +163,12 @@ def agreement(fp32: Path, int8: Path, x: np.ndarray, y: np.ndarray | None) -> di
     return out
 
 
-def quantize(bundle, calibration: dict[str, tuple[np.ndarray, np.ndarray | None]], source: str) -> list[Path]:
+def quantize(bundle, calibration: dict[str, tuple[np.ndarray, np.ndarray | None]], source: str,
+             held_out: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> list[Path]:
     """OUT/onnx-int8/<name>.onnx from OUT/onnx/<name>.onnx for every model, calibrated on
     calibration[name] = (features (N, F), true classes (N,) or None), and OUT/onnx-int8/check.json
-    (the agreement on those features; `source` says what they are)."""
+    (the agreement on those features, `source` saying what they are, and on held_out[name], samples
+    the calibration never saw)."""
     import onnxruntime as ort
 
     from datagen.common.files import atomic_path, write_json
@@ -166,14 +185,19 @@ def quantize(bundle, calibration: dict[str, tuple[np.ndarray, np.ndarray | None]
         with atomic_path(path) as tmp:
             quantize_one(src, tmp, x)
             checks[name] = agreement(src, tmp, x, y)
+            if held_out and name in held_out:
+                checks[name]["held_out_noisy"] = agreement(src, tmp, *held_out[name])
         written.append(path)
-        print(f"export {name}: {path} (int8; same argmax as fp32 on {checks[name]['same_argmax']:.1%})")
+        noisy = checks[name].get("held_out_noisy")
+        print(f"export {name}: {path} (int8; same argmax as fp32 on {checks[name]['same_argmax']:.1%}"
+              + (f", {noisy['same_argmax']:.1%} of {noisy['samples']} held-out noisy samples)" if noisy else ")"))
     write_json(out / CHECK, {
         "quantization": "onnxruntime.quantization.quantize_static: QDQ, int8 weights per output channel, uint8 "
                         "activations per tensor (MinMax calibration); the first Conv and the Gemm kept fp32",
         "onnxruntime": ort.__version__, "calibration": source,
         "check": "on the calibration features themselves: same_argmax = fraction of samples whose argmax class "
-                 "int8 and fp32 agree on; accuracy_* = fraction whose argmax is the true class",
+                 "int8 and fp32 agree on; accuracy_* = fraction whose argmax is the true class; held_out_noisy: the "
+                 "same on the noisy test sets (case3-snr*), which the calibration never saw",
         "models": checks})
     return written
 
@@ -189,5 +213,6 @@ def export_bundle(bundle, quantize_to: str | None = None, data=None) -> list[Pat
     written = export(bundle)
     if calibration:
         written += quantize(bundle, calibration, f"the validation set of {data} "
-                                                 f"(datagen.dataset.dataset.validation_arrays)")
+                                                 f"(datagen.dataset.dataset.validation_arrays)",
+                            noisy_features(bundle, data))
     return written

@@ -71,8 +71,9 @@ def onnx_paths(tiny_bundle):
 
 @pytest.fixture(scope="module")
 def int8_paths(tiny_bundle, tiny_dataset, onnx_paths):
-    from infer.export import quantize, validation_features
-    return quantize(tiny_bundle, validation_features(tiny_bundle, tiny_dataset[0]), "the tiny validation set")
+    from infer.export import noisy_features, quantize, validation_features
+    return quantize(tiny_bundle, validation_features(tiny_bundle, tiny_dataset[0]), "the tiny validation set",
+                    noisy_features(tiny_bundle, tiny_dataset[0]))
 
 
 def test_onnx_and_torch_agree(tiny_bundle, loc, tiny_dataset, onnx_paths):
@@ -88,7 +89,7 @@ def test_onnx_and_torch_agree(tiny_bundle, loc, tiny_dataset, onnx_paths):
                                rtol=1e-4, atol=1e-4)
 
 
-def test_int8_export_writes_every_model_and_its_check(tiny_bundle, int8_paths):
+def test_int8_export_writes_every_model_and_its_check(tiny_bundle, tiny_dataset, int8_paths):
     import onnx
     names = list(json.loads((tiny_bundle / "models.json").read_text())["models"])
     assert [p.name for p in int8_paths] == [f"{n}.onnx" for n in names]
@@ -98,6 +99,12 @@ def test_int8_export_writes_every_model_and_its_check(tiny_bundle, int8_paths):
     assert set(check["models"]) == {p.stem for p in int8_paths}
     for c in check["models"].values():
         assert c["samples"] > 0 and all(0 <= c[k] <= 1 for k in ("same_argmax", "accuracy_fp32", "accuracy_int8"))
+    # held out: the noisy test sets, which the calibration (the noiseless validation set) never saw
+    from datagen.dataset.dataset import Dataset
+    n_sets = sum(s.startswith("case3-snr") for s in Dataset(tiny_dataset[0]).eval_sets)
+    noisy = check["models"]["ResNet50-1"]["held_out_noisy"]
+    assert n_sets >= 2 and noisy["samples"] > 0 and noisy["samples"] != check["models"]["ResNet50-1"]["samples"]
+    assert all(0 <= noisy[k] <= 1 for k in ("same_argmax", "accuracy_fp32", "accuracy_int8"))
     assert not list(tiny_bundle.glob("onnx*/*.tmp-*"))  # every file renamed whole, no temporary left
 
 

@@ -142,12 +142,13 @@ def value_m(spec: ModelSpec, range_m, depth_m) -> np.ndarray:
     return np.asarray(depth_m if spec.task == "depth" else range_m, np.float32)
 
 
-def validation_arrays(ds: Dataset, spec: ModelSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The validation set's samples inside the model's interval (eval/validation.tar): features
-    (N, F) float32 (Eqs. 2-4), classes (N,) int64 and the true value (N,) in m (`value_m`). What
-    training validates on, calibration fits temperatures on and int8 export calibrates on."""
+def validation_arrays(ds: Dataset, spec: ModelSpec, name: str = "validation") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The samples of an evaluation set (default the validation set, eval/validation.tar) inside the
+    model's interval: features (N, F) float32 (Eqs. 2-4), classes (N,) int64 and the true value (N,)
+    in m (`value_m`). What training validates on, calibration fits temperatures on and int8 export
+    calibrates on; int8 export also checks itself on the noisy test sets."""
     mags, rs, zs = [], [], []
-    for rec in ds.eval_records("validation"):
+    for rec in ds.eval_records(name):
         mag, r, z = interval_samples(rec, spec)
         mags.append(mag)
         rs.append(r)
