@@ -12,14 +12,22 @@ The experiment as the paper describes it, and what stands in where it gives no n
   BATHY_STEP_M, linear between), every pulse propagating over its own stretch of it in the adiabatic
   field of datagen.physics.track; the hydrophone is moored 0.2 m above its own bottom, so the
   receiver stays put while the bottom under the source drifts;
-- the seabed: one draw from one fixed prior whatever the flags: uniform within Table 2's span of each
-  parameter (configs/paper.yaml's grid; a parameter it fixes stays fixed), from a generator of its
-  own, so almost surely not a grid point (checked); water column as the grid's (isovelocity 1480 m/s);
-- the source spectrum varies pulse to pulse (datagen.problem.observation.random_spectra, Sec. III D 3's family);
+- the ocean, drawn once from fixed priors whatever the flags, each from a generator of its own (the
+  same ocean with or without the baselines): the seabed uniform within Table 2's span of each
+  parameter (configs/paper.yaml's grid; a parameter it fixes stays fixed), so almost surely not a
+  grid point (checked); the water column (--water) a summer thermocline of the mismatch suite's
+  prior (datagen.generation.mismatch.PRIOR["ssp-summer"]), a refraction no training replica has, or
+  `grid`, the replicas' own isovelocity column (the summer one costs the mode solves 3.8x);
+- the source: an airgun-like signature, a random spectrum of Sec. III D 3's family
+  (datagen.problem.observation.random_spectra) times a primary and bubble pulse,
+  1 + b exp(-2 pi i f T), b and T drawn per pulse from the mismatch suite's airgun prior (a ripple
+  every 1/T = 10-20 Hz);
 - noise grows with range: the in-band SNR of each pulse (Eq. 13 in datagen.problem.observation's reading)
-  falls linearly from --snr-near to --snr-far dB over the track. The noise is stationary white
-  Gaussian (unit variance) and each pulse is scaled to its SNR, as a steady ambient noise and a
-  pulse weakening with range would give.
+  falls linearly from --snr-near to --snr-far dB over the track. The noise is stationary ambient
+  noise whose power falls NOISE_DB_PER_OCTAVE (drawn once from the mismatch suite's coloured prior)
+  with frequency, at the in-band power of unit-variance white noise, and each pulse is scaled to its
+  SNR, as a steady ambient noise and a pulse weakening with range would give. The towing ship's own
+  noise is not simulated (the mismatch suite has it).
 
 Each pulse is synthesized from the normal-mode field at SYNTH_S-s resolution (0.25 Hz) over 80-220 Hz
 (cosine tapers outside 95-205 Hz keep the transient short), with the bulk delay r / 1480 m/s
@@ -58,6 +66,7 @@ SNR_DB = (20.0, 10.0)  # near, far end of the track
 SYNTH_S, LEAD_S, BULK_SPEED_M_S = 4.0, 0.5, 1480.0
 SYNTH_BAND_HZ, FLAT_BAND_HZ = (80.0, 220.0), (95.0, 205.0)
 START_S = 10.0  # first emission, s after the recording starts
+AMBIENT_FLOOR_HZ = 10.0  # the ambient noise's slope stops rising below this
 SEED = 2011  # the experiment's year
 
 
@@ -70,6 +79,9 @@ class Truth:
     snr_db: np.ndarray
     seabed: dict  # Environment field -> value
     bathymetry: np.ndarray  # (N, 2): range m from the receiver, water depth m
+    ssp: tuple  # ((depth m, speed m/s), ...): the water column, a summer thermocline
+    bubble: np.ndarray  # (P, 2): each pulse's bubble amplitude ratio b and period T (s)
+    noise_db_per_octave: float  # the ambient noise's spectral slope
 
 
 def schedule(n: int, interval_s: float) -> np.ndarray:
@@ -87,6 +99,17 @@ def draw_seabed(seed: int) -> dict:
     return {k: float(rng.uniform(axes[k].min(), axes[k].max())) for k in ENV_FIELDS[1:]}
 
 
+def draw_water(seed: int) -> tuple[tuple, float]:
+    """The trial's water column (a summer thermocline of the mismatch suite's prior, absent from every
+    training grid) and its ambient noise's slope (dB per octave, the suite's coloured prior), from
+    generators of their own: the same with or without the baselines."""
+    from datagen.generation.mismatch import PRIOR
+    s, rng = PRIOR["ssp-summer"], np.random.default_rng([seed, 2])
+    top, ml, th, bottom = (float(rng.uniform(*s[k])) for k in ("surface_m_s", "mixed_layer_m", "thermocline_m", "bottom_m_s"))
+    slope = float(np.random.default_rng([seed, 3]).uniform(*PRIOR["coloured"]["db_per_octave"]))
+    return ((0.0, top), (ml, top), (ml + th, bottom)), slope
+
+
 def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng) -> Truth:
     t = schedule(n, interval_s)
     frac = (t - t[0]) / max(t[-1] - t[0], 1e-9)
@@ -102,15 +125,20 @@ def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng) -> Truth:
         w[i] = lo + abs(v - lo) if v < lo else hi - abs(v - hi) if v > hi else v
     seabed = draw_seabed(seed)
     snr = snr_db[0] + (r - TRACK_M[0]) / np.ptp(TRACK_M) * (snr_db[1] - snr_db[0])
-    return Truth(t, r, z, np.interp(r, nodes, w), snr, seabed, np.stack([nodes, w], 1))
+    from datagen.generation.mismatch import PRIOR
+    a = PRIOR["airgun"]
+    bubble = np.stack([rng.uniform(*a["bubble_ratio"], n), rng.uniform(*a["bubble_period_s"], n)], 1)
+    ssp, slope = draw_water(seed)
+    return Truth(t, r, z, np.interp(r, nodes, w), snr, seabed, np.stack([nodes, w], 1), ssp, bubble, slope)
 
 
 def track_of(space, truth: Truth):
-    """The trial's waveguide: the bathymetry with the truth's seabed and the grid's water column,
-    refined to the adiabatic field's node rule (datagen.physics.track.refined)."""
+    """The trial's waveguide: the bathymetry with the truth's seabed and water column, refined to the
+    adiabatic field's node rule (datagen.physics.track.refined)."""
     from datagen.physics.environment import Environment
     from datagen.physics.track import Track
-    envs = [Environment(water_depth_m=d, **truth.seabed, **space.grid.fixed) for d in truth.bathymetry[:, 1]]
+    fixed = {**space.grid.fixed, "ssp": truth.ssp}
+    envs = [Environment(water_depth_m=d, **truth.seabed, **fixed) for d in truth.bathymetry[:, 1]]
     return Track(tuple(truth.bathymetry[:, 0]), tuple(envs)).refined()
 
 
@@ -132,7 +160,8 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
     bulk = truth.range_m / BULK_SPEED_M_S
     total = int((truth.emission_s[-1] + bulk[-1] + SYNTH_S + 10.0) * fs_hz)
     x = np.zeros(total)
-    spectra = random_spectra(f, len(truth.range_m), rng)
+    b, period = truth.bubble[:, :1], truth.bubble[:, 1:]
+    spectra = random_spectra(f, len(truth.range_m), rng) * (1 + b * np.exp(-2j * np.pi * f * period))  # the airgun
     on_grid = np.isin(f, np.asarray(freqs_hz, float))
     clean = np.empty((len(truth.range_m), on_grid.sum()))
     t0, throttle = time.perf_counter(), Throttle()
@@ -150,7 +179,18 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
             dt = time.perf_counter() - t0
             print(f"trial: {i + 1}/{len(truth.range_m)} pulses, {(i + 1) / dt:.1f} pulses/s, "
                   f"ETA {dt / (i + 1) * (len(truth.range_m) - i - 1):.0f} s", file=sys.stderr, flush=True)
-    return x + rng.standard_normal(total), clean
+    return x + ambient(total, truth.noise_db_per_octave, fs_hz, freqs_hz, rng), clean
+
+
+def ambient(n: int, db_per_octave: float, fs_hz: float, freqs_hz, rng) -> np.ndarray:
+    """n samples of Gaussian noise whose power falls db_per_octave with frequency (held below
+    AMBIENT_FLOOR_HZ), scaled so that its mean power per frequency over the analysis band is unit-variance
+    white noise's: the SNR of Eq. 13 keeps its meaning."""
+    f = np.fft.rfftfreq(n, 1 / fs_hz)
+    gain = 10 ** (db_per_octave / 20 * np.log2(np.maximum(f, AMBIENT_FLOOR_HZ) / np.min(freqs_hz)))
+    band = (f >= np.min(freqs_hz)) & (f <= np.max(freqs_hz))
+    gain /= np.sqrt(np.mean(gain[band] ** 2))
+    return np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * gain, n)
 
 
 def write_wav(path: Path, x: np.ndarray, fs_hz: float):
@@ -183,11 +223,16 @@ def scores(range_km, depth_m, truth: Truth, idx, of: int | None = None) -> dict:
             "range_errors_km": re.tolist(), "depth_errors_m": de.tolist(), "pulses": np.asarray(idx).tolist()}
 
 
-def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focalize: int):
+WATER = ("summer", "grid")  # --water: a thermocline no replica has, or the replicas' own column
+
+
+def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focalize: int, water: str = WATER[0]):
     check_range("--pulses", pulses, 1, 10_000, unit="pulses")
     check_range("--interval-s", interval_s, 2 * frontend.PULSE_S + SYNTH_S, 3600, unit="s (pulses must not overlap)")
     for name, v in zip(("--snr-near", "--snr-far"), snr_db):
         check_range(name, v, -20, 80, unit="dB")
+    if water not in WATER:
+        raise ConfigError("--water", water, " or ".join(WATER))
     if baseline not in (None, "mfp"):
         raise ConfigError("--baseline", baseline, "mfp, or none")
     if baseline and not data:
@@ -197,7 +242,7 @@ def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focal
 
 def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: float = INTERVAL_S,
               snr_db: tuple[float, float] = SNR_DB, backend: str = "torch", baseline: str | None = None, data=None,
-              focalize: int = 4) -> dict:
+              focalize: int = 4, water: str = WATER[0]) -> dict:
     """The synthetic sea trial into OUT (trial.wav, truth.csv, trial.csv, metrics.json, README.md, the
     figures); returns the metrics. snr_db: the in-band SNR at the track's near and far ends; baseline
     "mfp" also localizes with the matched-field baselines over data's training shards (focalized on
@@ -205,7 +250,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     from datagen.problem.grids import load_config
     from infer.cascade import Localizer
     from infer.mfp import Space
-    check_settings(pulses, interval_s, snr_db, baseline, data, focalize)
+    check_settings(pulses, interval_s, snr_db, baseline, data, focalize, water)
     loc = Localizer(models, backend)
     ds = None
     if baseline:
@@ -218,6 +263,8 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     truth = draw_truth(pulses, interval_s, snr_db, seed, rng)
+    if water == "grid":
+        truth.ssp = space.grid.fixed["ssp"]
     if all(np.isclose(space.grid.axes[k], v).any() for k, v in truth.seabed.items()):
         raise RuntimeError("the trial's seabed fell on a grid point; draw another seed")
     x, clean = simulate(space, truth, loc.freqs_hz, rng)
@@ -229,7 +276,8 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     b = truth.bathymetry
     m.update(seed=seed, seabed=truth.seabed, water_depth_m=[float(b[:, 1].min()), float(b[:, 1].max())],
              bathymetry={"range_km": (b[:, 0] / 1e3).tolist(), "water_depth_m": b[:, 1].round(3).tolist()},
-             receiver_depth_m=track_of(space, truth).receiver_depth_m,
+             receiver_depth_m=track_of(space, truth).receiver_depth_m, water=water, ssp=[list(p) for p in truth.ssp],
+             noise_db_per_octave=truth.noise_db_per_octave,
              snr_db=list(snr_db), paper=PAPER["sea_experiment"], bundle=str(models))
     from infer.figures import trial_figures
     m["figures"] = trial_figures(m, truth, out)
@@ -281,10 +329,12 @@ def write_truth(path: Path, truth: Truth):
     from datagen.common.files import atomic_path
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["pulse", "emission_s", "range_km", "depth_m", "water_depth_m", "snr_db"])
+        w.writerow(["pulse", "emission_s", "range_km", "depth_m", "water_depth_m", "snr_db", "bubble_ratio",
+                    "bubble_period_s"])
         for i in range(len(truth.range_m)):
             w.writerow([i, round(truth.emission_s[i], 3), round(truth.range_m[i] / 1e3, 4), round(truth.depth_m[i], 3),
-                        round(truth.water_depth_m[i], 3), round(truth.snr_db[i], 2)])
+                        round(truth.water_depth_m[i], 3), round(truth.snr_db[i], 2), round(truth.bubble[i, 0], 4),
+                        round(truth.bubble[i, 1], 5)])
 
 
 def write_estimates(path: Path, m: dict, truth: Truth):
@@ -307,7 +357,10 @@ def trial_markdown(m: dict) -> str:
              f"{m['detected']} of {m['pulses']} pulses detected ({m['false_detections']} false detections); seed {m['seed']}; "
              f"seabed off the grid: " + ", ".join(f"{k} {v:.4g}" for k, v in m["seabed"].items()) + "; "
              f"water depth {m['water_depth_m'][0]:.1f}-{m['water_depth_m'][1]:.1f} m along the track (range-dependent, "
-             f"adiabatic modes), receiver moored at {m['receiver_depth_m']:.1f} m; in-band SNR {m['snr_db'][0]:g} to "
+             f"adiabatic modes), receiver moored at {m['receiver_depth_m']:.1f} m; "
+             + ("a summer thermocline no replica has (" if m["water"] == "summer" else "the replicas' own water column (")
+             + ", ".join(f"{v:.0f} m/s at {d:.0f} m" for d, v in m["ssp"]) + "); an airgun-like source (bubble pulse); "
+             f"ambient noise falling {-m['noise_db_per_octave']:.1f} dB per octave; in-band SNR {m['snr_db'][0]:g} to "
              f"{m['snr_db'][1]:g} dB over 3-16 km (estimated from each pulse's preceding noise: median error "
              f"{m['snr_measured_db']['median_error_db']:+.2f} dB; {m['snr_measured_db']['below_min_snr']} pulses below "
              f"{frontend.MIN_SNR_DB:g} dB). Eq. 14 between each measured pulse and its noiseless spectrum "

@@ -12,9 +12,10 @@ def run_trial(bundle, out, *extra):
 
 
 def test_the_trial_is_reproducible_from_its_seed(tiny_bundle, tmp_path):
-    assert run_trial(tiny_bundle, tmp_path / "a", "--seed", "7") == 0
-    assert run_trial(tiny_bundle, tmp_path / "b", "--seed", "7") == 0
-    assert run_trial(tiny_bundle, tmp_path / "c", "--seed", "8") == 0
+    grid = ("--water", "grid")  # the replicas' own column: its mode solves cost a third of the summer one's
+    assert run_trial(tiny_bundle, tmp_path / "a", "--seed", "7", *grid) == 0
+    assert run_trial(tiny_bundle, tmp_path / "b", "--seed", "7", *grid) == 0
+    assert run_trial(tiny_bundle, tmp_path / "c", "--seed", "8", *grid) == 0
     a, b, c = ((tmp_path / d / "trial.wav").read_bytes() for d in "abc")
     assert a == b and a != c
     assert (tmp_path / "a" / "truth.csv").read_text() == (tmp_path / "b" / "truth.csv").read_text()
@@ -41,6 +42,14 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     snr = m["snr_measured_db"]
     assert abs(snr["median_error_db"]) < 0.5 and np.all(np.abs(np.array(snr["per_pulse"]) - rows["snr_db"]) < 1.0)
     assert m["clipped"] == 0 and snr["below_min_snr"] == int(np.sum(np.array(snr["per_pulse"]) < 15))
+    # an ocean no replica has: a summer thermocline over the isovelocity grid's; an airgun; coloured noise
+    from datagen.generation.mismatch import PRIOR
+    (z0, top), (ml, top2), (deep, bottom) = m["ssp"]
+    assert z0 == 0 and top == top2 and top - bottom >= 20 and 5 <= ml < deep <= 50
+    lo, hi = PRIOR["coloured"]["db_per_octave"]
+    assert lo <= m["noise_db_per_octave"] <= hi
+    assert np.all((rows["bubble_period_s"] >= 0.05) & (rows["bubble_period_s"] <= 0.1))
+    assert np.all((rows["bubble_ratio"] >= 0.3) & (rows["bubble_ratio"] <= 0.7)) and np.ptp(rows["bubble_ratio"]) > 0
     # the seabed is off the grid: no training environment has it
     from datagen.problem.grids import load_config
     axes = load_config("paper").grid.axes
@@ -58,7 +67,8 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
 
 def test_the_trial_runs_the_baseline_on_the_same_pulses(tiny_bundle, tiny_dataset, tmp_path):
     out = tmp_path / "t"
-    assert run_trial(tiny_bundle, out, "--baseline", "mfp", "--data", str(tiny_dataset[0]), "--focalize", "0") == 0
+    assert run_trial(tiny_bundle, out, "--baseline", "mfp", "--data", str(tiny_dataset[0]), "--focalize", "0",
+                     "--water", "grid") == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["mfp_exhaustive"]["pulses"] == m["cascade"]["pulses"]
     assert m["mfp_exhaustive"]["replicas"] == 16 * 30 * 191
@@ -66,10 +76,23 @@ def test_the_trial_runs_the_baseline_on_the_same_pulses(tiny_bundle, tiny_datase
     # the same ocean with and without the baselines: the seabed is the seed's alone
     from infer.trial import SEED, draw_seabed
     assert m["seabed"] == draw_seabed(SEED) and m["seed"] == SEED
+    assert m["water"] == "grid" and m["ssp"] == [[0.0, 1480.0], [73.0, 1480.0]]  # the replicas' own column
+
+
+def test_the_ambient_noise_falls_with_frequency_at_white_noise_power_in_band():
+    from infer import frontend
+    from infer.trial import ambient
+    fs, n, k = 6000.0, int(frontend.PULSE_S * 6000), 200
+    x = ambient(k * n, -6.0, fs, np.arange(100, 201.0), np.random.default_rng(0)).reshape(k, n)
+    low, high = (np.mean(np.abs(frontend.dft(x, fs, f)) ** 2) for f in (np.arange(100, 111.0), np.arange(190, 201.0)))
+    assert 10 * np.log10(high / low) == pytest.approx(-6 * np.log2(195 / 105), abs=0.6)  # 3 sigma of 2,200 bins
+    # over the band, the power per frequency of unit-variance white noise: 4 / n (Eq. 13 keeps its meaning)
+    assert np.mean(np.abs(frontend.dft(x, fs, np.arange(100, 201.0))) ** 2) == pytest.approx(4 / n, rel=0.05)
 
 
 @pytest.mark.parametrize("extra, field", [(["--interval-s", "3"], "--interval-s"), (["--baseline", "mfp"], "--data"),
-                                          (["--pulses", "0"], "--pulses"), (["--snr-far", "200"], "--snr-far")])
+                                          (["--pulses", "0"], "--pulses"), (["--snr-far", "200"], "--snr-far"),
+                                          (["--water", "winter"], "--water")])
 def test_bad_trial_arguments_exit_2_before_any_work(extra, field, tiny_bundle, tmp_path, capsys):
     out = tmp_path / "t"
     assert run_trial(tiny_bundle, out, *extra) == 2
