@@ -49,9 +49,10 @@ mini: install
 	$(PYTHON) -m oceanloc run --grid mini --train-config mini --out $(OUT)/mini --suite-samples 512
 
 # Both cores: most tests wait on one process at a time (a fit, a Ray job), so two workers share
-# the tests (the tiny dataset and bundle built once for both: tests/conftest.py `shared`).
+# the tests (the tiny dataset and bundle built once for both: tests/conftest.py `shared`); an idle
+# worker steals half of the other's queue (worksteal), and the longest test starts first (conftest FIRST).
 test: install-test
-	$(PYTHON) -m pytest -q -n 2 --dist load
+	$(PYTHON) -m pytest -q -n 2 --dist worksteal
 
 bench: install-test
 	$(PYTHON) bench/replicas.py

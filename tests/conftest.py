@@ -47,6 +47,17 @@ os.environ["RAY_TQDM_PATCH_PRINT"] = "0"
 ROOT = Path(__file__).resolve().parent.parent
 
 
+#: the longest test (the main job end to end, 5-6 minutes) and needing none of the shared fixtures:
+#: run first, so one worker carries it while the other builds the tiny dataset and bundle, and with
+#: `--dist worksteal` (Makefile) the other worker takes the rest of its queue instead of leaving it a
+#: five-minute tail at the end
+FIRST = ("tests/test_main.py::test_main_job_chains_generation_and_training_and_resumes",)
+
+
+def pytest_collection_modifyitems(items):
+    items.sort(key=lambda item: item.nodeid not in FIRST)  # stable: every other test keeps its place
+
+
 @pytest.fixture(scope="session")
 def ray_local():
     import ray
