@@ -16,7 +16,7 @@ The experiment as the paper describes it, and what stands in where it gives no n
   same ocean with or without the baselines): the seabed uniform within Table 2's span of each
   parameter (configs/paper.yaml's grid; a parameter it fixes stays fixed), so almost surely not a
   grid point (checked); the water column (--water) a summer thermocline of the mismatch suite's
-  prior (datagen.generation.mismatch.PRIOR["ssp-summer"]), a refraction no training replica has, or
+  prior (datagen.problem.suite_prior.PRIOR["ssp-summer"]), a refraction no training replica has, or
   `grid`, the replicas' own isovelocity column (the summer one costs the mode solves 3.8x);
 - the source: an airgun-like signature, a random spectrum of Sec. III D 3's family
   (datagen.problem.observation.random_spectra) times a primary and bubble pulse,
@@ -103,7 +103,7 @@ def draw_water(seed: int) -> tuple[tuple, float]:
     """The trial's water column (a summer thermocline of the mismatch suite's prior, absent from every
     training grid) and its ambient noise's slope (dB per octave, the suite's coloured prior), from
     generators of their own: the same with or without the baselines."""
-    from datagen.generation.mismatch import PRIOR
+    from datagen.problem.suite_prior import PRIOR
     s, rng = PRIOR["ssp-summer"], np.random.default_rng([seed, 2])
     top, ml, th, bottom = (float(rng.uniform(*s[k])) for k in ("surface_m_s", "mixed_layer_m", "thermocline_m", "bottom_m_s"))
     slope = float(np.random.default_rng([seed, 3]).uniform(*PRIOR["coloured"]["db_per_octave"]))
@@ -125,7 +125,7 @@ def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng) -> Truth:
         w[i] = lo + abs(v - lo) if v < lo else hi - abs(v - hi) if v > hi else v
     seabed = draw_seabed(seed)
     snr = snr_db[0] + (r - TRACK_M[0]) / np.ptp(TRACK_M) * (snr_db[1] - snr_db[0])
-    from datagen.generation.mismatch import PRIOR
+    from datagen.problem.suite_prior import PRIOR
     a = PRIOR["airgun"]
     bubble = np.stack([rng.uniform(*a["bubble_ratio"], n), rng.uniform(*a["bubble_period_s"], n)], 1)
     ssp, slope = draw_water(seed)

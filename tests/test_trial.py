@@ -43,7 +43,7 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     assert abs(snr["median_error_db"]) < 0.5 and np.all(np.abs(np.array(snr["per_pulse"]) - rows["snr_db"]) < 1.0)
     assert m["clipped"] == 0 and snr["below_min_snr"] == int(np.sum(np.array(snr["per_pulse"]) < 15))
     # an ocean no replica has: a summer thermocline over the isovelocity grid's; an airgun; coloured noise
-    from datagen.generation.mismatch import PRIOR
+    from datagen.problem.suite_prior import PRIOR
     (z0, top), (ml, top2), (deep, bottom) = m["ssp"]
     assert z0 == 0 and top == top2 and top - bottom >= 20 and 5 <= ml < deep <= 50
     lo, hi = PRIOR["coloured"]["db_per_octave"]
