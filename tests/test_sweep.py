@@ -26,6 +26,7 @@ def sweep_file(tmp_path, variants, models=("ResNet50-2-2-R",)):
 
 def test_a_sweep_trains_each_variant_and_scores_it(tiny_dataset, tmp_path):
     data = tiny_dataset[0]
+    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     s = sweep_file(tmp_path, {"base": {}, "smooth": {"loss": {"label_smoothing": 0.2}, "optimizer": {"lr": 1.0e-2}}})
     out = tmp_path / "sweep"
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 4)
@@ -49,6 +50,7 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
 
     from datagen.dataset.suite import read_suite
     data = tiny_dataset[0]
+    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     s = sweep_file(tmp_path, {"base": {}}, models=("ResNet50-1", "ResNet50-2-2-R"))
     out = tmp_path / "sweep"
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)

@@ -167,7 +167,7 @@ def test_summary_lists_the_nine_models_and_the_papers_schedule():
 @pytest.mark.parametrize("case", ["model", "missing", "unverified", "no-validation", "blocks", "batch", "devices",
                                   "other-run", "config", "other-world", "trainer-owned", "trainer-unknown",
                                   "trainer-kind"])
-def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path):
+def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path, capsys):
     import shutil
 
     import pyarrow as pa
@@ -224,9 +224,12 @@ def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path):
     elif case == "trainer-unknown":
         args["--config"], field = config(tmp_path, trainer={"sync_batchnrom": True}), "trainer.sync_batchnrom"
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
-    r = train("fit", *[str(x) for kv in args.items() for x in kv], *extra, timeout=120)
-    lines = r.stderr.strip().splitlines()
-    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), r.stderr[-2000:]
+    from train.cli import main  # in process: the command's one-line errors, without a start-up each
+    capsys.readouterr()
+    code = main(["fit", *[str(x) for kv in args.items() for x in kv], *extra])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), err[-2000:]
     if case == "other-world":
         assert "another world_size: world_size 1" in lines[0]
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
@@ -294,23 +297,6 @@ def test_weight_decay_spares_norms_and_biases():
     assert all(p.ndim > 1 for p in decay["params"]) and all(p.ndim == 1 for p in flat["params"]) and flat["params"]
 
 
-def test_ray_train_fits_on_two_workers_of_a_local_ray(tiny_dataset, tmp_path):
-    """`train ray-fit`: Ray Train's TorchTrainer runs the same fit as 2 DDP workers (CPU, token auth
-    on as in every run of the package), each rank on its own samples, and writes the bundle."""
-    data = tiny_dataset[0]
-    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
-    (tmp_path / "home").mkdir()
-    out, audit = tmp_path / "runs", tmp_path / "audit"
-    r = train("ray-fit", "--config", "tiny", "--model", "ResNet50-2-1-R", "--data", data, "--out", out,
-              "--workers", 2, "--cpus-per-worker", 1, "--max-steps", 6, "--audit", audit, env=ray_env(tmp_path / "home"))
-    assert r.returncode == 0, (r.stdout + r.stderr)[-4000:]
-    a, b = (np.load(audit / f"rank{k}-from0.npz") for k in (0, 1))
-    assert a["step"].tolist() == b["step"].tolist() == list(range(1, 7)) and a["ids"].shape == (6, 192)
-    assert not set(a["ids"].ravel()) & set(b["ids"].ravel())
-    assert json.loads((out / "models.json").read_text())["models"]["ResNet50-2-1-R"]["steps"] == 6
-    assert (tmp_path / "home" / ".ray" / "auth_token").is_file()
-
-
 def test_resume_takes_the_newest_checkpoint(tmp_path):
     """A SLURM requeue's checkpoint (hpc_ckpt_N.ckpt, written on SIGUSR1) wins over an older last.ckpt."""
     import os
@@ -324,9 +310,10 @@ def test_resume_takes_the_newest_checkpoint(tmp_path):
     assert resume_checkpoint(tmp_path) == tmp_path / "hpc_ckpt_1.ckpt"
 
 
-def test_ray_train_restarts_a_killed_worker_from_its_checkpoint(tiny_dataset, tmp_path):
-    """`train ray-fit` on a local Ray: one Ray Train worker killed mid-run; Ray Train restarts the group
-    and the fit resumes from the run's checkpoint, finishing the schedule."""
+def test_ray_train_fits_on_two_workers_and_restarts_a_killed_one_from_its_checkpoint(tiny_dataset, tmp_path):
+    """`train ray-fit`: Ray Train's TorchTrainer runs the fit as 2 DDP workers (CPU, token auth on as in
+    every run of the package), each rank on its own samples; one worker killed mid-run, Ray Train
+    restarts the group and the fit resumes from the run's checkpoint, finishing the schedule."""
     data = tiny_dataset[0]
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
     (tmp_path / "home").mkdir()
@@ -358,7 +345,10 @@ def test_ray_train_restarts_a_killed_worker_from_its_checkpoint(tiny_dataset, tm
     assert entry["steps"] == steps
     (resumed,) = audit.glob("rank0-from*.npz")  # the killed attempt never finished: only the resumed one wrote
     start = int(resumed.stem.split("from")[1])
-    assert 0 < start < steps and np.load(resumed)["step"].tolist() == list(range(start + 1, steps + 1))
+    a, b = (np.load(audit / f"rank{k}-from{start}.npz") for k in (0, 1))
+    assert 0 < start < steps and a["step"].tolist() == b["step"].tolist() == list(range(start + 1, steps + 1))
+    assert a["ids"].shape == (steps - start, 192) and not set(a["ids"].ravel()) & set(b["ids"].ravel())  # own samples
+    assert (tmp_path / "home" / ".ray" / "auth_token").is_file()
 
 
 def test_label_smoothing_applies_to_training_only():
