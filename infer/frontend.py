@@ -140,15 +140,19 @@ def snr_db(x: np.ndarray, start: np.ndarray, n: int, fs_hz: float, freqs_hz, spe
     """(P,) in-band SNR of each window (module docstring) from whole windows of noise before it."""
     out = np.full(len(start), np.nan)
     longest = int(NOISE_S * fs_hz) // n
-    for i, s in enumerate(start):
-        floor = start[i - 1] + 2 * n if i else 0
-        k = min(longest, (s - floor) // n)
-        if k < 1:
+    floor = np.concatenate([[0], np.asarray(start[:-1]) + 2 * n])
+    k = np.minimum(longest, (np.asarray(start) - floor) // n)
+    has = np.flatnonzero(k >= 1)
+    if not len(has):
+        return out
+    # every pulse's noise windows in one transform (the DFT basis is built once)
+    windows = np.concatenate([x[start[i] - k[i] * n:start[i]].reshape(k[i], n) for i in has])
+    power = np.mean(np.abs(dft(windows, fs_hz, freqs_hz)) ** 2, axis=1)
+    noise = np.add.reduceat(power, np.concatenate([[0], np.cumsum(k[has])[:-1]])) / k[has]
+    for i, nz in zip(has, noise):
+        if nz == 0:  # digital silence before the pulse: nothing to measure against
             continue
-        noise = np.mean(np.abs(dft(x[s - k * n:s].reshape(k, n), fs_hz, freqs_hz)) ** 2)
-        if noise == 0:  # digital silence before the pulse: nothing to measure against
-            continue
-        ratio = np.sum(np.abs(spectra[i]) ** 2) / (spectra.shape[1] * noise) - 1
+        ratio = np.sum(np.abs(spectra[i]) ** 2) / (spectra.shape[1] * nz) - 1
         out[i] = max(10 * np.log10(max(ratio, 1e-300)), SNR_FLOOR_DB)
     return out
 
