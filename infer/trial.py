@@ -26,8 +26,13 @@ The experiment as the paper describes it, and what stands in where it gives no n
   falls linearly from --snr-near to --snr-far dB over the track. The noise is stationary ambient
   noise whose power falls NOISE_DB_PER_OCTAVE (drawn once from the mismatch suite's coloured prior)
   with frequency, at the in-band power of unit-variance white noise, and each pulse is scaled to its
-  SNR, as a steady ambient noise and a pulse weakening with range would give. The towing ship's own
-  noise is not simulated (the mismatch suite has it).
+  SNR, as a steady ambient noise and a pulse weakening with range would give;
+- the towing ship's own noise, always on: a source of its own SHIP beyond the airgun at a depth of its own
+  (both drawn once from the mismatch suite's ship prior, with its radiated spectrum), heard through the
+  same range-dependent waveguide from where the ship is at each moment, --ship-snr dB below the pulse
+  (both weaken with range alike, so the ratio holds along the track while the ambient's share grows).
+  The pulse's SNR against all the noise, what the front end measures from the noise before each
+  pulse, is truth.csv's snr_total_db.
 
 Each pulse is synthesized from the normal-mode field at SYNTH_S-s resolution (0.25 Hz) over 80-220 Hz
 (cosine tapers outside 95-205 Hz keep the transient short), with the bulk delay r / 1480 m/s
@@ -62,7 +67,9 @@ DEPTH_M = (5.0, 8.0)
 DEPTH_PERIOD_S = 1800.0  # the source depth's slow swing within DEPTH_M
 WATER_DEPTH_M = (68.0, 73.0)
 WATER_STEP_M, BATHY_STEP_M = 0.25, 250.0  # the bathymetry's random walk: m per node, node spacing
-SNR_DB = (20.0, 10.0)  # near, far end of the track
+SNR_DB = (20.0, 10.0)  # near, far end of the track: the pulse over the ambient noise
+SHIP_SNR_DB = 25.0  # the pulse over the towing ship's noise (--ship-snr)
+SHIP_BLOCK_S = 8.0  # the ship's noise is stationary over blocks this long, its channel and level updated per block
 SYNTH_S, LEAD_S, BULK_SPEED_M_S = 4.0, 0.5, 1480.0
 SYNTH_BAND_HZ, FLAT_BAND_HZ = (80.0, 220.0), (95.0, 205.0)
 START_S = 10.0  # first emission, s after the recording starts
@@ -76,12 +83,19 @@ class Truth:
     range_m: np.ndarray
     depth_m: np.ndarray
     water_depth_m: np.ndarray  # under the source at each pulse
-    snr_db: np.ndarray
+    snr_db: np.ndarray  # the pulse over the ambient noise
     seabed: dict  # Environment field -> value
     bathymetry: np.ndarray  # (N, 2): range m from the receiver, water depth m
     ssp: tuple  # ((depth m, speed m/s), ...): the water column, a summer thermocline
     bubble: np.ndarray  # (P, 2): each pulse's bubble amplitude ratio b and period T (s)
     noise_db_per_octave: float  # the ambient noise's spectral slope
+    ship: dict  # the towing ship: beyond_m (beyond the airgun), depth_m, snr_db (the pulse over its noise)
+    ship_spectrum: np.ndarray  # its radiated spectrum on synthesis_grid()'s frequencies
+
+    @property
+    def snr_total_db(self) -> np.ndarray:
+        """The pulse over all the noise, ambient and ship (what the front end should measure)."""
+        return -10 * np.log10(10 ** (-self.snr_db / 10) + 10 ** (-self.ship["snr_db"] / 10))
 
 
 def schedule(n: int, interval_s: float) -> np.ndarray:
@@ -110,13 +124,25 @@ def draw_water(seed: int) -> tuple[tuple, float]:
     return ((0.0, top), (ml, top), (ml + th, bottom)), slope
 
 
-def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng) -> Truth:
+def draw_ship(seed: int, ship_snr_db: float) -> tuple[dict, np.ndarray]:
+    """The towing ship (where it is against the airgun, its radiated spectrum on synthesis_grid()), from
+    the mismatch suite's ship prior through a generator of its own."""
+    from datagen.generation.mismatch import ship_spectrum
+    from datagen.problem.suite_prior import PRIOR
+    s, rng = PRIOR["ship"], np.random.default_rng([seed, 4])
+    ship = {"beyond_m": float(rng.uniform(*s["beyond_m"])), "depth_m": float(rng.uniform(*s["depth_m"])),
+            "snr_db": float(ship_snr_db)}
+    return ship, ship_spectrum(synthesis_grid()[0], rng)
+
+
+def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng, ship_snr_db: float = SHIP_SNR_DB) -> Truth:
     t = schedule(n, interval_s)
     frac = (t - t[0]) / max(t[-1] - t[0], 1e-9)
     r = TRACK_M[0] + frac * (TRACK_M[1] - TRACK_M[0])
     mid, amp = np.mean(DEPTH_M), np.ptp(DEPTH_M) / 2
     z = mid + amp * np.sin(2 * np.pi * (t - t[0]) / DEPTH_PERIOD_S + rng.uniform(0, 2 * np.pi))
-    nodes = np.arange(0.0, TRACK_M[1] + BATHY_STEP_M, BATHY_STEP_M)
+    from datagen.problem.suite_prior import PRIOR
+    nodes = np.arange(0.0, TRACK_M[1] + PRIOR["ship"]["beyond_m"][1] + BATHY_STEP_M, BATHY_STEP_M)  # out to the ship
     w = np.empty(len(nodes))
     w[0] = rng.uniform(WATER_DEPTH_M[0] + 0.5, WATER_DEPTH_M[1] - 0.5)
     for i in range(1, len(nodes)):  # a random walk reflected at the bounds
@@ -125,11 +151,12 @@ def draw_truth(n: int, interval_s: float, snr_db, seed: int, rng) -> Truth:
         w[i] = lo + abs(v - lo) if v < lo else hi - abs(v - hi) if v > hi else v
     seabed = draw_seabed(seed)
     snr = snr_db[0] + (r - TRACK_M[0]) / np.ptp(TRACK_M) * (snr_db[1] - snr_db[0])
-    from datagen.problem.suite_prior import PRIOR
     a = PRIOR["airgun"]
     bubble = np.stack([rng.uniform(*a["bubble_ratio"], n), rng.uniform(*a["bubble_period_s"], n)], 1)
     ssp, slope = draw_water(seed)
-    return Truth(t, r, z, np.interp(r, nodes, w), snr, seabed, np.stack([nodes, w], 1), ssp, bubble, slope)
+    ship, spectrum = draw_ship(seed, ship_snr_db)
+    return Truth(t, r, z, np.interp(r, nodes, w), snr, seabed, np.stack([nodes, w], 1), ssp, bubble, slope, ship,
+                 spectrum)
 
 
 def track_of(space, truth: Truth):
@@ -150,8 +177,9 @@ def synthesis_grid() -> tuple[np.ndarray, np.ndarray]:
 
 
 def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_RATE_HZ):
-    """(the recording: float64 samples at fs_hz, every pulse of `truth` plus the noise; the noiseless
-    in-band spectrum |A| (P, F) at freqs_hz the front end should measure of each pulse, up to scale)."""
+    """(the recording: float64 samples at fs_hz, every pulse of `truth` plus the ambient and the ship's
+    noise; the noiseless in-band spectrum |A| (P, F) at freqs_hz the front end should measure of each
+    pulse, up to scale)."""
     from datagen.physics.track import solve_track, track_pressure
     from datagen.problem.observation import random_spectra
     f, taper = synthesis_grid()
@@ -179,7 +207,33 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
             dt = time.perf_counter() - t0
             print(f"trial: {i + 1}/{len(truth.range_m)} pulses, {(i + 1) / dt:.1f} pulses/s, "
                   f"ETA {dt / (i + 1) * (len(truth.range_m) - i - 1):.0f} s", file=sys.stderr, flush=True)
-    return x + ambient(total, truth.noise_db_per_octave, fs_hz, freqs_hz, rng), clean
+    hop = int(SHIP_BLOCK_S * fs_hz)
+    centres_s = (np.arange(-hop, total, hop) + hop) / fs_hz  # where each block's window peaks
+    arrival = truth.emission_s + bulk
+    ship_r = np.interp(centres_s, arrival, truth.range_m) + truth.ship["beyond_m"]
+    gain = np.abs(track_pressure(modes, None, [truth.ship["depth_m"]], ship_r)[0]) * truth.ship_spectrum * taper
+    # in the ambient's units, as the pulses are scaled: the pulse's power there over 10^(ship SNR / 10)
+    level = 10 ** ((np.interp(centres_s, arrival, truth.snr_db) - truth.ship["snr_db"]) / 10)
+    return x + ambient(total, truth.noise_db_per_octave, fs_hz, freqs_hz, rng) + \
+        ship_noise(f, gain, level, total, hop, fs_hz, freqs_hz, rng), clean
+
+
+def ship_noise(f, gain, level, n: int, hop: int, fs_hz: float, freqs_hz, rng) -> np.ndarray:
+    """n samples of a moving source's noise, stationary over blocks of 2 hop samples at a hop of hop (block
+    k from (k - 1) hop; blocks enough to cover the n samples): block k is Gaussian noise through gain[k] (its spectrum on the frequencies f,
+    0 outside them) at an in-band power per frequency of level[k] times unit-variance white noise's.
+    Sine windows overlap so that their squares sum to one: the blocks are independent, so the power
+    moves smoothly from one block's to the next, without ripple."""
+    m = 2 * hop
+    fb = np.fft.rfftfreq(m, 1 / fs_hz)
+    band = (fb >= np.min(freqs_hz)) & (fb <= np.max(freqs_hz))
+    window = np.sin(np.pi * (np.arange(m) + 0.5) / m)
+    out = np.zeros((len(level) + 1) * hop)  # block k lands at k hop here: the first starts a hop before sample 0
+    for k in range(len(level)):
+        g = np.interp(fb, f, gain[k], left=0.0, right=0.0)
+        g *= np.sqrt(level[k] / np.mean(g[band] ** 2))
+        out[k * hop:k * hop + m] += np.fft.irfft(np.fft.rfft(rng.standard_normal(m)) * g, m) * window
+    return out[hop:hop + n]
 
 
 def ambient(n: int, db_per_octave: float, fs_hz: float, freqs_hz, rng) -> np.ndarray:
@@ -226,10 +280,11 @@ def scores(range_km, depth_m, truth: Truth, idx, of: int | None = None) -> dict:
 WATER = ("summer", "grid")  # --water: a thermocline no replica has, or the replicas' own column
 
 
-def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focalize: int, water: str = WATER[0]):
+def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focalize: int, water: str = WATER[0],
+                   ship_snr_db: float = SHIP_SNR_DB):
     check_range("--pulses", pulses, 1, 10_000, unit="pulses")
     check_range("--interval-s", interval_s, 2 * frontend.PULSE_S + SYNTH_S, 3600, unit="s (pulses must not overlap)")
-    for name, v in zip(("--snr-near", "--snr-far"), snr_db):
+    for name, v in zip(("--snr-near", "--snr-far", "--ship-snr"), (*snr_db, ship_snr_db)):
         check_range(name, v, -20, 80, unit="dB")
     if water not in WATER:
         raise ConfigError("--water", water, " or ".join(WATER))
@@ -242,15 +297,16 @@ def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focal
 
 def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: float = INTERVAL_S,
               snr_db: tuple[float, float] = SNR_DB, backend: str = "torch", baseline: str | None = None, data=None,
-              focalize: int = 4, water: str = WATER[0]) -> dict:
+              focalize: int = 4, water: str = WATER[0], ship_snr_db: float = SHIP_SNR_DB) -> dict:
     """The synthetic sea trial into OUT (trial.wav, truth.csv, trial.csv, metrics.json, README.md, the
-    figures); returns the metrics. snr_db: the in-band SNR at the track's near and far ends; baseline
+    figures); returns the metrics. snr_db: the pulse's in-band SNR over the ambient noise at the track's
+    near and far ends; ship_snr_db: over the towing ship's noise, all along; baseline
     "mfp" also localizes with the matched-field baselines over data's training shards (focalized on
     `focalize` pulses)."""
     from datagen.problem.grids import load_config
     from infer.cascade import Localizer
     from infer.mfp import Space
-    check_settings(pulses, interval_s, snr_db, baseline, data, focalize, water)
+    check_settings(pulses, interval_s, snr_db, baseline, data, focalize, water, ship_snr_db)
     loc = Localizer(models, backend)
     ds = None
     if baseline:
@@ -262,7 +318,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    truth = draw_truth(pulses, interval_s, snr_db, seed, rng)
+    truth = draw_truth(pulses, interval_s, snr_db, seed, rng, ship_snr_db)
     if water == "grid":
         truth.ssp = space.grid.fixed["ssp"]
     if all(np.isclose(space.grid.axes[k], v).any() for k, v in truth.seabed.items()):
@@ -277,7 +333,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     m.update(seed=seed, seabed=truth.seabed, water_depth_m=[float(b[:, 1].min()), float(b[:, 1].max())],
              bathymetry={"range_km": (b[:, 0] / 1e3).tolist(), "water_depth_m": b[:, 1].round(3).tolist()},
              receiver_depth_m=track_of(space, truth).receiver_depth_m, water=water, ssp=[list(p) for p in truth.ssp],
-             noise_db_per_octave=truth.noise_db_per_octave,
+             noise_db_per_octave=truth.noise_db_per_octave, ship=truth.ship,
              snr_db=list(snr_db), paper=PAPER["sea_experiment"], bundle=str(models))
     from infer.figures import trial_figures
     m["figures"] = trial_figures(m, truth, out)
@@ -304,7 +360,7 @@ def localize_trial(wav: Path, loc, truth: Truth, clean, ds, space, focalize_n: i
     m = {"pulses": len(truth.range_m), "detected": int((idx >= 0).sum()), "false_detections": int((idx < 0).sum()),
          "clipped": int(pulses.clipped[idx >= 0].sum()),
          "snr_measured_db": {"per_pulse": np.round(snr, 2).tolist(),
-                             "median_error_db": float(np.nanmedian(snr - truth.snr_db[idx[keep]])),
+                             "median_error_db": float(np.nanmedian(snr - truth.snr_total_db[idx[keep]])),
                              "below_min_snr": int(np.sum(snr < frontend.MIN_SNR_DB))},
          "frontend_phi": {"median": float(np.median(phi)), "max": float(phi.max()), "per_pulse": phi.round(5).tolist()},
          "cascade": {**scores(est.range_km, est.depth_m, truth, idx[keep]), "seconds_per_pulse": cascade_s / keep.sum()}}
@@ -329,12 +385,13 @@ def write_truth(path: Path, truth: Truth):
     from datagen.common.files import atomic_path
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["pulse", "emission_s", "range_km", "depth_m", "water_depth_m", "snr_db", "bubble_ratio",
-                    "bubble_period_s"])
+        w.writerow(["pulse", "emission_s", "range_km", "depth_m", "water_depth_m", "snr_db", "snr_total_db",
+                    "bubble_ratio", "bubble_period_s"])
+        total = truth.snr_total_db
         for i in range(len(truth.range_m)):
             w.writerow([i, round(truth.emission_s[i], 3), round(truth.range_m[i] / 1e3, 4), round(truth.depth_m[i], 3),
-                        round(truth.water_depth_m[i], 3), round(truth.snr_db[i], 2), round(truth.bubble[i, 0], 4),
-                        round(truth.bubble[i, 1], 5)])
+                        round(truth.water_depth_m[i], 3), round(truth.snr_db[i], 2), round(total[i], 2),
+                        round(truth.bubble[i, 0], 4), round(truth.bubble[i, 1], 5)])
 
 
 def write_estimates(path: Path, m: dict, truth: Truth):
@@ -360,8 +417,10 @@ def trial_markdown(m: dict) -> str:
              f"adiabatic modes), receiver moored at {m['receiver_depth_m']:.1f} m; "
              + ("a summer thermocline no replica has (" if m["water"] == "summer" else "the replicas' own water column (")
              + ", ".join(f"{v:.0f} m/s at {d:.0f} m" for d, v in m["ssp"]) + "); an airgun-like source (bubble pulse); "
-             f"ambient noise falling {-m['noise_db_per_octave']:.1f} dB per octave; in-band SNR {m['snr_db'][0]:g} to "
-             f"{m['snr_db'][1]:g} dB over 3-16 km (estimated from each pulse's preceding noise: median error "
+             f"ambient noise falling {-m['noise_db_per_octave']:.1f} dB per octave, in-band SNR {m['snr_db'][0]:g} to "
+             f"{m['snr_db'][1]:g} dB over it from 3 to 16 km; the towing ship's noise {m['ship']['snr_db']:g} dB below the pulse "
+             f"(the ship {m['ship']['beyond_m']:.0f} m beyond the airgun at {m['ship']['depth_m']:.1f} m); each pulse's SNR "
+             f"over all the noise estimated from the noise before it (median error against the truth "
              f"{m['snr_measured_db']['median_error_db']:+.2f} dB; {m['snr_measured_db']['below_min_snr']} pulses below "
              f"{frontend.MIN_SNR_DB:g} dB). Eq. 14 between each measured pulse and its noiseless spectrum "
              f"(front end and noise alone): median {m['frontend_phi']['median']:.3f}, worst {m['frontend_phi']['max']:.3f}.", "",

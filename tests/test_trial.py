@@ -25,7 +25,9 @@ def test_the_trial_is_reproducible_from_its_seed(tiny_bundle, tmp_path):
 
 def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     out = tmp_path / "t"
-    assert run_trial(tiny_bundle, out) == 0
+    # the ship loud enough to move every pulse's SNR; the paper's interval, so that its noise (weakening
+    # with range as the pulse does) drifts little over the seconds of noise before each pulse
+    assert run_trial(tiny_bundle, out, "--ship-snr", "15", "--interval-s", "64") == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["pulses"] == 5 and m["detected"] == 5 and m["false_detections"] == 0
     rows = np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
@@ -38,12 +40,19 @@ def test_the_trial_is_the_experiment_it_describes(tiny_bundle, tmp_path):
     assert m["receiver_depth_m"] == pytest.approx(b["water_depth_m"][0] - 0.2, abs=1e-3)  # the profile is kept to 1 mm
     np.testing.assert_allclose(rows["water_depth_m"], np.interp(rows["range_km"], b["range_km"], b["water_depth_m"]), atol=1e-3)
     assert rows["snr_db"][0] > rows["snr_db"][-1]  # noise grows with range
-    # each pulse's SNR, estimated from the noise before it, is the SNR the pulse was made with
+    # the ship's noise on top: 15 dB below the pulse everywhere, so the pulse over all the noise is
+    # 13.8 dB near (20 dB over the ambient) and 8.8 dB far (10)
+    from datagen.problem.suite_prior import PRIOR
+    ship = m["ship"]
+    assert ship["snr_db"] == 15 and PRIOR["ship"]["beyond_m"][0] <= ship["beyond_m"] <= PRIOR["ship"]["beyond_m"][1]
+    assert PRIOR["ship"]["depth_m"][0] <= ship["depth_m"] <= PRIOR["ship"]["depth_m"][1]
+    np.testing.assert_allclose(rows["snr_total_db"], -10 * np.log10(10 ** (-rows["snr_db"] / 10) + 10 ** -1.5), atol=0.01)
+    # each pulse's SNR, estimated from the noise before it, is the SNR the pulse was made with, against
+    # the ambient and the ship's noise together (without the ship's, the near pulses would read 6 dB high)
     snr = m["snr_measured_db"]
-    assert abs(snr["median_error_db"]) < 0.5 and np.all(np.abs(np.array(snr["per_pulse"]) - rows["snr_db"]) < 1.0)
+    assert abs(snr["median_error_db"]) < 0.5 and np.all(np.abs(np.array(snr["per_pulse"]) - rows["snr_total_db"]) < 1.0)
     assert m["clipped"] == 0 and snr["below_min_snr"] == int(np.sum(np.array(snr["per_pulse"]) < 15))
     # an ocean no replica has: a summer thermocline over the isovelocity grid's; an airgun; coloured noise
-    from datagen.problem.suite_prior import PRIOR
     (z0, top), (ml, top2), (deep, bottom) = m["ssp"]
     assert z0 == 0 and top == top2 and top - bottom >= 20 and 5 <= ml < deep <= 50
     lo, hi = PRIOR["coloured"]["db_per_octave"]
@@ -90,9 +99,31 @@ def test_the_ambient_noise_falls_with_frequency_at_white_noise_power_in_band():
     assert np.mean(np.abs(frontend.dft(x, fs, np.arange(100, 201.0))) ** 2) == pytest.approx(4 / n, rel=0.05)
 
 
+def test_the_ship_noise_follows_its_channel_and_level_without_ripple():
+    from infer import frontend
+    from infer.trial import ship_noise
+    fs, hop, k = 6000.0, 6000 * 8, 24
+    f, band = np.arange(80, 220.25, 0.25), np.arange(100, 201.0)
+    level = np.where(np.arange(k) < k // 2, 1.0, 10.0)  # the ship's level steps up 10 dB halfway
+    gain = np.tile(np.where(f < 150, 1.0, 2.0), (k, 1))  # its channel 6 dB louder above 150 Hz
+    x = ship_noise(f, gain, level, hop * (k - 1), hop, fs, band, np.random.default_rng(0))
+    n = int(frontend.PULSE_S * fs)
+    power = np.abs(frontend.dft(x[:len(x) // n * n].reshape(-1, n), fs, band)) ** 2 / (4 / n)  # in white noise's units
+    t = (np.arange(len(power)) + 0.5) * frontend.PULSE_S  # block j spans (j - 1) 8 s to (j + 1) 8 s
+    quiet, loud = t < (k // 2) * 8 - 8, t > (k // 2) * 8 + 8
+    assert power[quiet].mean() == pytest.approx(1.0, rel=0.05) and power[loud].mean() == pytest.approx(10.0, rel=0.05)
+    high = band >= 150
+    assert power[loud][:, high].mean() / power[loud][:, ~high].mean() == pytest.approx(4.0, rel=0.1)
+    # windows at block centres and at block edges hear the same power: the sine windows' squares sum to one
+    off = np.abs(t % 8 - 4)  # 4: a block's centre (the neighbours' windows at zero); 0: two blocks half each
+    centre, edge = off > 2, off < 2
+    ratio = power[centre & loud].mean() / power[edge & loud].mean()
+    assert ratio == pytest.approx(1.0, abs=0.12)
+
+
 @pytest.mark.parametrize("extra, field", [(["--interval-s", "3"], "--interval-s"), (["--baseline", "mfp"], "--data"),
                                           (["--pulses", "0"], "--pulses"), (["--snr-far", "200"], "--snr-far"),
-                                          (["--water", "winter"], "--water")])
+                                          (["--water", "winter"], "--water"), (["--ship-snr", "-30"], "--ship-snr")])
 def test_bad_trial_arguments_exit_2_before_any_work(extra, field, tiny_bundle, tmp_path, capsys):
     out = tmp_path / "t"
     assert run_trial(tiny_bundle, out, *extra) == 2

@@ -181,13 +181,20 @@ def draw_one(factor: str, grid, freqs_hz, rng) -> Drawn:
         ship_snr = rng.choice(PRIOR["snr_db"], shape)
         beyond = rng.uniform(*s["beyond_m"], len(ranges))
         ship = field([_u(rng, s["depth_m"])], ranges + beyond)[0]  # (R, F): one ship per range, over every depth
-        spectrum = np.exp(rng.normal(0, s["spectrum_log_sd"], f.shape))
+        spectrum = ship_spectrum(f, rng)
         phases = np.exp(2j * np.pi * rng.uniform(size=p.shape))  # a source of its own: incoherent with the towed one
         received = received + at_snr(p, spectrum * ship[None] * phases, ship_snr)
     mag = np.abs(received).astype(np.float32)
     mag /= np.linalg.norm(mag, axis=-1, keepdims=True)
     z, r = np.meshgrid(depths, ranges, indexing="ij")
     return Drawn(mag.reshape(-1, len(f)), r.ravel(), z.ravel(), snr.ravel(), ship_snr.ravel(), described)
+
+
+def ship_spectrum(freqs_hz, rng) -> np.ndarray:
+    """A towing ship's radiated spectrum (F,): log-normal per frequency (PRIOR["ship"]["spectrum_log_sd"]),
+    a rough broadband spectrum of a machine, not the towed source's family (the sea trial draws its ship's
+    from here too)."""
+    return np.exp(rng.normal(0, PRIOR["ship"]["spectrum_log_sd"], np.shape(freqs_hz)))
 
 
 def factor_rng(seed: int, factor: str, i: int) -> np.random.Generator:
