@@ -250,7 +250,8 @@ def report_markdown(m: dict) -> str:
     p = PAPER
     rows = ["Brackets: 95 % intervals (Wilson for accuracy, percentile bootstrap for MAE) over the samples of each test.\n",
             "| case | step-1 accuracy % (paper) | ResNet50-2-2-R MAE km (paper) | ResNet50-2-2-D MAE m (paper) | "
-            "cascade range MAE km | cascade depth MAE m | 90% CI coverage range / depth |", "|---|---|---|---|---|---|---|"]
+            "cascade range MAE km (1-20 km) | cascade depth MAE m (6, 8, 10 km) | 90% CI coverage range / depth |",
+            "|---|---|---|---|---|---|---|"]
     ci = lambda t, key, f: f" [{t[key][0]:{f}}, {t[key][1]:{f}}]" if key in t else ""  # noqa: E731
     for c in CASES:
         t, k = m["cases"][c], m["cascade"][c]
@@ -260,6 +261,8 @@ def report_markdown(m: dict) -> str:
                     f"{t.get('depth_mae_m', float('nan')):.2f}{ci(t, 'depth_mae_m_ci95', '.2f')} ({p['depth_mae_m'][c]}) | "
                     f"{k['range_mae_km']:.3f} | "
                     f"{k['depth_mae_m']:.2f} | {100 * k['range_coverage_90']:.0f}% / {100 * k['depth_coverage_90']:.0f}% |")
+    rows.append("\nThe cascade's range at 12 m, its depth where the paper tests depth; over 1-20 km and every depth at "
+                "continuous positions: the mismatch suite's in-prior factor (`infer evaluate --suite mismatch`, mismatch.md).")
     other = m.get("compare", {}).get("snr", {})
     snr = ["| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |"
            + (" compared bundle: step-1 % / range km / depth m |" if other else ""), "|---|---|---|---|" + "---|" * bool(other)]
