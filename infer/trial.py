@@ -127,7 +127,7 @@ def draw_water(seed: int) -> tuple[tuple, float]:
 def draw_ship(seed: int, ship_snr_db: float) -> tuple[dict, np.ndarray]:
     """The towing ship (where it is against the airgun, its radiated spectrum on synthesis_grid()), from
     the mismatch suite's ship prior through a generator of its own."""
-    from datagen.generation.mismatch import ship_spectrum
+    from datagen.problem.observation import ship_spectrum
     from datagen.problem.suite_prior import PRIOR
     s, rng = PRIOR["ship"], np.random.default_rng([seed, 4])
     ship = {"beyond_m": float(rng.uniform(*s["beyond_m"])), "depth_m": float(rng.uniform(*s["depth_m"])),

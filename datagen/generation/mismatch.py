@@ -51,7 +51,7 @@ from datagen.common.errors import ConfigError
 from datagen.common.files import write_bytes, write_json
 from datagen.common.progress import Throttle
 from datagen.dataset.suite import FACTORS, FORMAT
-from datagen.problem.observation import noise, random_spectra
+from datagen.problem.observation import noise, random_spectra, ship_spectrum
 from datagen.problem.suite_prior import PER_ENV, PRIOR
 
 #: what each factor turns on
@@ -188,13 +188,6 @@ def draw_one(factor: str, grid, freqs_hz, rng) -> Drawn:
     mag /= np.linalg.norm(mag, axis=-1, keepdims=True)
     z, r = np.meshgrid(depths, ranges, indexing="ij")
     return Drawn(mag.reshape(-1, len(f)), r.ravel(), z.ravel(), snr.ravel(), ship_snr.ravel(), described)
-
-
-def ship_spectrum(freqs_hz, rng) -> np.ndarray:
-    """A towing ship's radiated spectrum (F,): log-normal per frequency (PRIOR["ship"]["spectrum_log_sd"]),
-    a rough broadband spectrum of a machine, not the towed source's family (the sea trial draws its ship's
-    from here too)."""
-    return np.exp(rng.normal(0, PRIOR["ship"]["spectrum_log_sd"], np.shape(freqs_hz)))
 
 
 def factor_rng(seed: int, factor: str, i: int) -> np.random.Generator:

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from datagen.problem.suite_prior import PRIOR
+
 NOISE_CONVENTION = "sigma^2 of Eq. 13 is the noise power over the band: variance sigma^2/F per frequency"
 SPECTRUM_PERIOD_HZ = 90.0  # Sec. III D 3
 RANDOM_PERIOD_HZ = (60.0, 120.0)  # the span `random_spectra` draws periods from
@@ -36,6 +38,13 @@ def random_spectra(freqs_hz, n: int, rng: np.random.Generator) -> np.ndarray:
     period = rng.uniform(*RANDOM_PERIOD_HZ, (n, 1))
     phase = rng.uniform(0, 2 * np.pi, (n, 1))
     return (2 + np.sin(2 * np.pi * f / period + phase) + rng.uniform(0, 1, (n, len(f)))).astype(np.float32)
+
+
+def ship_spectrum(freqs_hz, rng: np.random.Generator) -> np.ndarray:
+    """A towing ship's radiated spectrum (F,): log-normal per frequency (the mismatch suite's
+    PRIOR["ship"]["spectrum_log_sd"]), a machine's rough broadband spectrum, not the towed source's
+    family; the suite's ship factor and the sea trial's ship both draw it here."""
+    return np.exp(rng.normal(0, PRIOR["ship"]["spectrum_log_sd"], np.shape(freqs_hz)))
 
 
 def noise(p, snr_db, rng: np.random.Generator) -> np.ndarray:
