@@ -219,9 +219,10 @@ def simulate(space, truth: Truth, freqs_hz, rng, fs_hz: float = frontend.SAMPLE_
 
 
 def ship_noise(f, gain, level, n: int, hop: int, fs_hz: float, freqs_hz, rng) -> np.ndarray:
-    """n samples of a moving source's noise, stationary over blocks of 2 hop samples at a hop of hop (block
-    k from (k - 1) hop; blocks enough to cover the n samples): block k is Gaussian noise through gain[k] (its spectrum on the frequencies f,
-    0 outside them) at an in-band power per frequency of level[k] times unit-variance white noise's.
+    """n samples of a moving source's noise, stationary over blocks of 2 hop samples at a hop of hop
+    (block k from (k - 1) hop; blocks enough to cover the n samples): block k is Gaussian noise through
+    gain[k] (its spectrum on the frequencies f, 0 outside them) at an in-band power per frequency of
+    level[k] times unit-variance white noise's.
     Sine windows overlap so that their squares sum to one: the blocks are independent, so the power
     moves smoothly from one block's to the next, without ripple."""
     m = 2 * hop
