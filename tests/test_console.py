@@ -1,8 +1,10 @@
 """The main job's screen (oceanloc.console): known third-party noise kept off it, every line kept in
-the log, for this process and the processes it starts."""
+the log, for this process and the processes it starts; the progress lines' rate."""
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from oceanloc.console import is_noise
 
@@ -55,3 +57,27 @@ print(f"hidden {{c.hidden}}")
     for line in ("ours on stdout", "GPU available: False, used: False", "child TPU available: no",
                  "TPU available: False", "child line", "ours on stderr"):
         assert line in text.splitlines()
+
+
+def test_the_progress_rate_is_the_recent_pace_not_the_average_since_the_start(monkeypatch):
+    from types import SimpleNamespace
+
+    from datagen.common import progress
+    clock = [0.0]
+    monkeypatch.setattr(progress, "time", SimpleNamespace(monotonic=lambda: clock[0]))
+    t, count = progress.Throttle(5.0, start=100), 100  # a resumed count: the pace of what is done here
+
+    def run(seconds, per_s):
+        nonlocal count
+        for _ in range(int(seconds / 5)):
+            clock[0] += 5
+            count += 5 * per_s
+            rate = t.rate(count)
+        return rate
+    assert run(300, 10) == pytest.approx(10)
+    clock[0] += 600  # the job stopped for 10 minutes (a suspended job, a node lost)
+    assert t.rate(count) == pytest.approx(0)
+    # then twice as fast: the rate is the new pace within the window, where the average since the
+    # start would say 7.5 and an ETA 2.7 times too long
+    assert run(300, 20) == pytest.approx(20)
+    assert (count - 100) / clock[0] == pytest.approx(7.5)

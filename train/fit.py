@@ -229,13 +229,13 @@ def add_progress(trainer_callbacks, name, steps, batch, every_s=5.0):
         """One line at most every `every_s` seconds on rank 0: step, samples/s, ETA, val loss."""
 
         def on_train_start(self, trainer, module):  # after a resumed checkpoint is restored
-            self.throttle, self.step0 = Throttle(every_s), trainer.global_step
+            self.throttle = Throttle(every_s, start=trainer.global_step)
 
         def on_train_batch_end(self, trainer, module, outputs, batch_, batch_idx):
             step = trainer.global_step
             if trainer.global_rank or not self.throttle.due(final=step == steps):
                 return
-            rate = (step - self.step0) * batch / max(self.throttle.elapsed, 1e-9)
+            rate = self.throttle.rate(step) * batch  # of the last minutes, validations included
             eta = (steps - step) * batch / rate if rate > 0 else float("nan")
             val = trainer.callback_metrics.get("val_loss")
             val = f", val_loss {float(val):.4f}" if val is not None else ""

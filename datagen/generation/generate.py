@@ -127,7 +127,7 @@ class Progress:
         self.reused += len(result["rows"]) if result["reused"] else 0
         self.new_envs += 0 if result["reused"] else result["envs"]
         if self.throttle.due(final=self.shards == self.total_shards):
-            rate = self.new_envs / max(self.throttle.elapsed, 1e-9)
+            rate = self.throttle.rate(self.new_envs)
             left = self.total_envs - self.envs
             eta = f"{left / rate:.0f} s" if rate > 0 else "?"
             reused = f", {self.reused} reused" if self.reused else ""
