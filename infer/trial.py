@@ -426,7 +426,8 @@ def trial_markdown(m: dict) -> str:
              f"{frontend.MIN_SNR_DB:g} dB). Eq. 14 between each measured pulse and its noiseless spectrum "
              f"(front end and noise alone): median {m['frontend_phi']['median']:.3f}, worst {m['frontend_phi']['max']:.3f}.", "",
              "| method | pulses | range MAE km (paper) | depth MAE m (paper) | range error < 1.5 km % (paper) | "
-             "depth error < 10 m % (paper) | s per pulse |", "|---|---|---|---|---|---|---|"]
+             "depth error < 10 m % (paper) | s per pulse, in one call over all | s per pulse, alone |",
+             "|---|---|---|---|---|---|---|---|"]
     for label, key, pk in rows:
         if key not in m:
             continue
@@ -435,9 +436,13 @@ def trial_markdown(m: dict) -> str:
         lines.append(f"| {label} | {len(s['pulses'])} | {s['range_mae_km']:.2f}{ref(p['range_mae_km'])} | "
                      f"{s['depth_mae_m']:.1f}{ref(p['depth_mae_m'])} | {s['range_below_1p5_km_percent']:.1f}"
                      f"{ref(p['fraction_range_error_below_1p5_km_percent'])} | {s['depth_below_10_m_percent']:.1f}"
-                     f"{ref(p['fraction_depth_error_below_10_m_percent'])} | {s['seconds_per_pulse']:.3g} |")
+                     f"{ref(p['fraction_depth_error_below_10_m_percent'])} | "
+                     + (f"- | {s['seconds_per_pulse']:.3g} |" if key == "mfp_focalized" else f"{s['seconds_per_pulse']:.3g} | - |"))
     lines += ["", f"MAEs are over the pulses each method localized; the percentages are over all {m['pulses']} "
-              "pulses emitted, so a missed pulse counts as a failure.", "", "The paper's numbers are from the real Yellow Sea recording with its full-size models and SAGA; these are "
+              "pulses emitted, so a missed pulse counts as a failure. The cascade and the exhaustive search localize "
+              "all their pulses in one call (its time over the pulses is not one pulse's latency: bench/baselines.py "
+              "times one sample alone); focalization runs each pulse alone.", "",
+              "The paper's numbers are from the real Yellow Sea recording with its full-size models and SAGA; these are "
               "from a simulated recording (infer/trial.py says what stands in for what) and this bundle's models.", "",
               *[f"![{f}]({f})" for f in m.get("figures", [])], ""]
     return "\n".join(lines)
