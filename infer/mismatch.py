@@ -15,7 +15,8 @@ so a class-centre interval cannot pass by sitting on the grid.
 
 With --focalize N, focalized MFP (infer.mfp.focalize: bounds from the training prior alone, started
 from each sample's exhaustive match) runs on N samples spread over each factor, and all three methods
-are scored on those same samples, with the Eq. 14 focalization reached beside its errors.
+are scored on those same samples, with the Eq. 14 focalization reached beside its errors; pooled over
+the factors, focalization is paired against the other two on the same samples.
 
 Times are throughput, both methods batched over every sample of the suite on this machine (the
 cascade in one call; the search in one pass over the replicas shared by all samples), so they are
@@ -43,9 +44,10 @@ def paired_interval(a, b, level: float = CONFIDENCE) -> list[float]:
     return mean_interval(np.abs(np.asarray(a, float)) - np.abs(np.asarray(b, float)), level, seed=1)
 
 
-def winner(interval: list[float]) -> str:
-    """networks (their errors lower), mfp, or tie (the paired interval holds 0)."""
-    return "networks" if interval[1] < 0 else "mfp" if interval[0] > 0 else "tie"
+def winner(interval: list[float], first: str = "networks", second: str = "mfp") -> str:
+    """The first method (its errors lower: mean |a| - mean |b| below 0), the second, or tie (the paired
+    interval holds 0)."""
+    return first if interval[1] < 0 else second if interval[0] > 0 else "tie"
 
 
 def method_scores(r_true, z_true, r_est, z_est, k_true, k_est) -> dict:
@@ -114,6 +116,8 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
                             "depth": coverage(est.depth_ci_m[s, 0], est.depth_ci_m[s, 1], f.depth_m)}}
         if focalize_n:
             m["factors"][name]["focalized"] = focalized(f, s, est, found, space, focalize_n, budget or {})
+    if focalize_n:
+        m["focalized_pooled"] = focalized_pooled(m["factors"])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     m["figure"] = str(draw(m, out / "mismatch.png"))
@@ -136,13 +140,37 @@ def focalized(f, s: slice, est, found, space, n: int, budget: dict) -> dict:
             for i, k in zip(pick, at)]
 
     def errors(r_m, z_m) -> dict:
-        return {"range_mae_km": float(np.mean(np.abs(np.asarray(r_m) - f.range_m[pick])) / 1e3),
-                "depth_mae_m": float(np.mean(np.abs(np.asarray(z_m) - f.depth_m[pick])))}
+        dr, dz = (np.asarray(r_m) - f.range_m[pick]) / 1e3, np.asarray(z_m) - f.depth_m[pick]
+        return {**mae_scores(dr, dz), "range_error_km": dr.tolist(), "depth_error_m": dz.tolist()}
     return {"samples": pick.tolist(), "networks": errors(est.range_km[at] * 1e3, est.depth_m[at]),
             "mfp": errors(found.range_m[at], found.depth_m[at]),
             "mfp_focalized": {**errors([r.range_m for r in runs], [r.depth_m for r in runs]),
                               "phi": [round(r.phi, 5) for r in runs], "evaluations": [r.evaluations for r in runs],
                               "seconds_per_sample": float(np.mean([r.seconds for r in runs]))}}
+
+
+FOCALIZED = ("networks", "mfp", "mfp_focalized")
+
+
+def mae_scores(range_error_km, depth_error_m) -> dict:
+    return {"range_mae_km": float(np.mean(np.abs(range_error_km))), "range_mae_km_ci95": mae_interval(range_error_km),
+            "depth_mae_m": float(np.mean(np.abs(depth_error_m))), "depth_mae_m_ci95": mae_interval(depth_error_m)}
+
+
+def focalized_pooled(factors: dict) -> dict:
+    """The focalized subsets of every factor pooled (a few samples a factor give intervals too wide to
+    read alone): each method's MAE with its interval, and focalization against the exhaustive search
+    and against the networks, paired on the same samples."""
+    err = {m: {k: np.concatenate([f["focalized"][m][k] for f in factors.values()])
+               for k in ("range_error_km", "depth_error_m")} for m in FOCALIZED}
+    out = {"samples": len(err["networks"]["range_error_km"]),
+           **{m: mae_scores(e["range_error_km"], e["depth_error_m"]) for m, e in err.items()}}
+    for other in ("mfp", "networks"):
+        for key, unit in (("range_error_km", "range_mae_difference_km_ci95"), ("depth_error_m", "depth_mae_difference_m_ci95")):
+            ci = paired_interval(err["mfp_focalized"][key], err[other][key])
+            out[f"focalized_vs_{other}"] = {**out.get(f"focalized_vs_{other}", {}), unit: ci,
+                                             f"{key.split('_')[0]}_winner": winner(ci, "focalized", other)}
+    return out
 
 
 def strengths(suite: dict, factor: str, env) -> np.ndarray:
@@ -251,16 +279,28 @@ def markdown(m: dict) -> str:
     foc = {name: f["focalized"] for name, f in m["factors"].items() if "focalized" in f}
     if foc:
         lines += ["Focalized MFP (bounds from the training prior alone, started from the exhaustive match) on a few "
-                  "samples of each factor, every method scored on those same samples; Eq. 14 reached is its residual "
-                  "(median), seconds are one sample's run:", "",
+                  "samples of each factor, every method scored on those same samples, with bootstrap intervals (wide "
+                  "over so few: the pooled row is the one to read); Eq. 14 reached is its residual (median), seconds "
+                  "are one sample's run:", "",
                   "| factor | samples | range MAE km networks | exhaustive | focalized | depth MAE m networks | "
                   "exhaustive | focalized | Eq. 14 reached | s per sample |", "|---|---|---|---|---|---|---|---|---|---|"]
+
+        def cells(f: dict, key: str, fmt: str) -> str:
+            return " | ".join(f"{f[m][key]:{fmt}} {_ci(f[m][f'{key}_ci95'], fmt)}" for m in FOCALIZED)
         for name, f in foc.items():
-            n, e, q = f["networks"], f["mfp"], f["mfp_focalized"]
-            lines.append(f"| {name} | {len(f['samples'])} | {n['range_mae_km']:.2f} | {e['range_mae_km']:.2f} | "
-                         f"{q['range_mae_km']:.2f} | {n['depth_mae_m']:.1f} | {e['depth_mae_m']:.1f} | "
-                         f"{q['depth_mae_m']:.1f} | {np.median(q['phi']):.3f} | {q['seconds_per_sample']:.3g} |")
-        lines.append("")
+            q = f["mfp_focalized"]
+            lines.append(f"| {name} | {len(f['samples'])} | {cells(f, 'range_mae_km', '.2f')} | "
+                         f"{cells(f, 'depth_mae_m', '.1f')} | {np.median(q['phi']):.3f} | {q['seconds_per_sample']:.3g} |")
+        p = m["focalized_pooled"]
+        phi = np.concatenate([f["mfp_focalized"]["phi"] for f in foc.values()])
+        secs = np.mean([f["mfp_focalized"]["seconds_per_sample"] for f in foc.values()])
+        lines.append(f"| **every factor, pooled** | {p['samples']} | {cells(p, 'range_mae_km', '.2f')} | "
+                     f"{cells(p, 'depth_mae_m', '.1f')} | {np.median(phi):.3f} | {secs:.3g} |")
+        lines += ["", "Pooled, paired on the same samples (focalized minus the other, km and m): " + "; ".join(
+            f"against the {'exhaustive search' if other == 'mfp' else 'networks'}, range "
+            f"{_ci(v['range_mae_difference_km_ci95'], '.2f')} ({v['range_winner']}), depth "
+            f"{_ci(v['depth_mae_difference_m_ci95'], '.1f')} ({v['depth_winner']})"
+            for other, v in ((o, p[f"focalized_vs_{o}"]) for o in ("mfp", "networks"))) + ".", ""]
     return "\n".join(lines)
 
 

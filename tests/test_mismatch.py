@@ -195,8 +195,18 @@ def test_focalization_runs_on_the_same_samples_as_the_other_methods(suite, tiny_
     ex = exhaustive(Dataset(tiny_dataset[0]), f.mag[[0, 63]], progress=False)
     assert foc["networks"]["range_mae_km"] == pytest.approx(np.mean(np.abs(est.range_km * 1e3 - f.range_m[[0, 63]])) / 1e3)
     assert foc["mfp"]["depth_mae_m"] == pytest.approx(np.mean(np.abs(ex.depth_m - f.depth_m[[0, 63]])))
+    # pooled over the factors (2 samples each): each method's MAE is the factors' mean, inside its interval
+    p = m["focalized_pooled"]
+    assert p["samples"] == 2 * len(m["factors"])
+    for method in ("networks", "mfp", "mfp_focalized"):
+        mae = np.mean([f["focalized"][method]["range_mae_km"] for f in m["factors"].values()])
+        assert p[method]["range_mae_km"] == pytest.approx(mae)
+        lo, hi = p[method]["range_mae_km_ci95"]
+        assert lo <= p[method]["range_mae_km"] <= hi
+    assert p["focalized_vs_mfp"]["range_winner"] in ("focalized", "mfp", "tie")
     text = (tmp_path / "r" / "mismatch.md").read_text()
     assert "Focalized MFP" in text and all(f"| {name} | 2 |" in text for name in FEW)
+    assert f"| **every factor, pooled** | {p['samples']} |" in text
 
 
 def test_winner_needs_an_interval_that_excludes_zero():
@@ -206,6 +216,7 @@ def test_winner_needs_an_interval_that_excludes_zero():
     assert winner(paired_interval(base * 0.5, base)) == "networks"
     assert winner(paired_interval(base, base * 0.5)) == "mfp"
     assert winner(paired_interval(base, -base)) == "tie"  # the same absolute errors
+    assert winner(paired_interval(base * 0.5, base), "focalized", "networks") == "focalized"
 
 
 def test_temperatures_fit_on_a_calibration_suite_and_a_stored_one_changes_the_intervals(suite, tiny_bundle, tmp_path):
