@@ -9,6 +9,13 @@ meant for noisy data), or, without one, eval/validation.tar (the one environment
 chosen on: in-sample, and on the class grid).
 It changes no decision (the argmax) and only how confident the probabilities are. The expected
 calibration error (ECE, 15 equal-width confidence bins) is reported before and after.
+
+Temperatures fitted for the likelihood need not give intervals that cover: a class distribution with
+heavy tails spans too much in its central 90 %. So on a calibration suite the cascade's interval mass
+is fitted too, per axis (range, depth): the smallest mass whose credible intervals hold 90 % of the
+suite's continuous truths (fit_mass; the recalibration of Kuleshov, Fenner & Ermon 2018 at one
+level), stored in the step-1 entry as `interval_mass` and used by infer.cascade. On the class grid
+(the validation set) coverage says nothing, so that path leaves the nominal 90 %.
 """
 from __future__ import annotations
 
@@ -83,6 +90,30 @@ def calibrate(localizer, dataset=None, suite=None, factor: str = "in-prior") -> 
     return out
 
 
+def fit_mass(probs: np.ndarray, values: np.ndarray, half_bin: float, truth: np.ndarray, target: float = 0.90,
+             iterations: int = 30) -> dict:
+    """The smallest probability mass in (0, 1] whose credible intervals (infer.cascade.credible) cover
+    at least `target` of the truths (by bisection: intervals nest as the mass grows, so coverage never
+    falls), with the coverage at the nominal mass `target` and at the fitted one."""
+    from infer.cascade import credible
+
+    def covered(mass: float) -> float:
+        ci = credible(probs, values, half_bin, mass)
+        return float(np.mean((ci[:, 0] <= truth + 1e-9) & (truth <= ci[:, 1] + 1e-9)))
+    lo, hi = 0.0, 1.0
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if covered(mid) >= target else (mid, hi)
+    return {"mass": hi, "coverage_nominal": covered(target), "coverage_fitted": covered(hi), "samples": int(len(truth))}
+
+
+def interval_line(mass: dict) -> str:
+    """One line on a fitted interval mass: per axis the mass, and the coverage at 90 % and at it."""
+    return "90 % intervals: " + ", ".join(
+        f"{axis} mass {f['mass']:.3f} (coverage {100 * f['coverage_nominal']:.1f} % at 0.90 -> "
+        f"{100 * f['coverage_fitted']:.1f} %)" for axis, f in mass["fit"].items()) + f" on {mass['set']}"
+
+
 def stored_scores(localizer, dataset) -> dict:
     """Each model's stored temperature (T = 1 uncalibrated) scored on the dataset's validation set:
     NLL and ECE at T = 1 and at the stored T, held out where T was fitted on a calibration suite (the
@@ -98,14 +129,28 @@ def stored_scores(localizer, dataset) -> dict:
 
 def calibrate_bundle(models, data=None, suite=None, factor: str = "in-prior") -> dict:
     """Fit every model's temperature (on the suite's factor, else on data's validation set) and store
-    it in the bundle (models.json `temperature` and `calibration`); returns name -> the statistics of
-    `calibrate`."""
+    it in the bundle (models.json `temperature` and `calibration`); with a suite, then the cascade's
+    interval mass per axis under those temperatures (fit_mass, the step-1 entry's `interval_mass`,
+    also in its statistics); returns name -> the statistics of `calibrate`."""
     from datagen.dataset.dataset import Dataset
-    from infer.cascade import Localizer
+    from datagen.dataset.suite import read_suite
+    from infer.cascade import AXES, CREDIBLE, Localizer
     from train.bundle import read_bundle, write_entry
     loc = Localizer(models)
     stats = calibrate(loc, None if suite is not None else Dataset(data), suite, factor)
     entries = read_bundle(models)
+    step1 = loc.step1.name
     for name, s in stats.items():
-        write_entry(models, {**entries[name], "temperature": s["temperature"], "calibration": s})
+        entry = {**entries[name], "temperature": s["temperature"], "calibration": s}
+        entry.pop("interval_mass", None)  # fitted under the old temperatures
+        write_entry(models, entry)
+    if suite is not None:
+        f = read_suite(suite)[1][factor]
+        loc = Localizer(models)  # the new temperatures
+        beliefs = loc.beliefs(loc.check(f.mag))[4]
+        fits = {axis: fit_mass(p, v, h, truth, CREDIBLE)
+                for (p, v, h), axis, truth in zip(beliefs, AXES, (f.range_m, f.depth_m))}
+        mass = {**{axis: fit["mass"] for axis, fit in fits.items()}, "set": stats[step1]["set"], "fit": fits}
+        write_entry(models, {**read_bundle(models)[step1], "interval_mass": mass})
+        stats[step1]["interval_mass"] = mass
     return stats

@@ -15,7 +15,9 @@ cascade's belief, not of one route: the mixture over every step-1 class c of P(c
 step-2 distribution (each route with P(c) > ROUTE_FLOOR is evaluated; the overlaps of Table 3 exist
 for this), on the union of the routes' class grids, from the 5th to the 95th percentile class, to
 the outer edges of those classes' bins (a class is a bin step wide, so a confident model still
-returns the bin the truth may be anywhere in).
+returns the bin the truth may be anywhere in). The probability mass each interval spans is CREDIBLE
+until the bundle's step-1 entry holds `interval_mass` (infer.calibration.fit_mass: per axis the mass
+whose intervals covered 90 % of a calibration suite's continuous truths).
 
 Backends: "torch" (the checkpoints), "onnx" (OUT/onnx/, python -m infer export) and "onnx-int8"
 (OUT/onnx-int8/, export --quantize int8; how its classes agree with fp32: OUT/onnx-int8/check.json).
@@ -34,6 +36,7 @@ from infer.calibration import softmax
 
 CREDIBLE = 0.90
 ROUTE_FLOOR = 1e-3  # step-1 probability below which a route's step-2 models are not run for a sample
+AXES = ("range", "depth")  # the cascade's two answers, in the order of a route's (range, depth) pair
 BACKENDS = ("torch", "onnx", "onnx-int8")  # an onnxruntime backend reads OUT/<backend>/<name>.onnx (infer.export)
 
 
@@ -97,6 +100,8 @@ class Localizer:
             raise ConfigError("models", sorted(models), "models of one feature grid (n_f, frequencies)")
         self.freqs_hz, self.n_f = np.asarray(first["freqs_hz"]), first["n_f"]
         self.temperature = {name: float(e.get("temperature", 1.0)) for name, e in models.items()}
+        self.interval_mass = models[self.step1.name].get("interval_mass")  # infer.calibration.fit_mass's, or None
+        self.mass = {axis: float((self.interval_mass or {}).get(axis, CREDIBLE)) for axis in AXES}
         self.calibrated_on = {name: e["calibration"].get("set", "validation") for name, e in models.items()
                               if "calibration" in e}
         if backend not in BACKENDS:
@@ -149,11 +154,20 @@ class Localizer:
         return x
 
     def localize(self, spectra, freqs_hz=None) -> Estimate:
-        if self.routes is None:
-            raise ConfigError("models", sorted(self.specs), f"a complete bundle for the cascade ({self.bundle})")
         x = self.check(spectra, freqs_hz)
         lead = x.shape[:-1]
-        q = features(x.reshape(-1, x.shape[-1]), self.n_f)
+        r, d, k, p1, b = self.beliefs(x.reshape(-1, x.shape[-1]))
+        rci, dci = (credible(m, a, h, self.mass[axis]) for (m, a, h), axis in zip(b, AXES))
+        return Estimate((r / 1e3).reshape(lead), d.reshape(lead), k.reshape(lead), (rci / 1e3).reshape(*lead, 2),
+                        dci.reshape(*lead, 2), p1.reshape(*lead, -1))
+
+    def beliefs(self, x: np.ndarray):
+        """For checked spectra (N, F): the routed range and depth estimates (m), the step-1 class and
+        probabilities, and per axis (range, depth) the cascade's distribution (N, K) with its class
+        values (K,) and half bin (m), from which credible() takes the intervals."""
+        if self.routes is None:
+            raise ConfigError("models", sorted(self.specs), f"a complete bundle for the cascade ({self.bundle})")
+        q = features(x, self.n_f)
         n = len(q)
         p1 = self.probs(self.step1.name, q)
         k = p1.argmax(axis=1)
@@ -170,6 +184,4 @@ class Localizer:
                 est[sel[routed]] = values[probs[routed].argmax(1)]
                 mix[j][sel[:, None], np.searchsorted(axes[j], values)[None]] += p1[sel, c:c + 1] * probs
         half = [0.5 * self.routes[0][j].step_m for j in (0, 1)]  # every route's classes are one step apart
-        rci, dci = (credible(m, a, h) for m, a, h in zip(mix, axes, half))
-        return Estimate((r / 1e3).reshape(lead), d.reshape(lead), k.reshape(lead), (rci / 1e3).reshape(*lead, 2),
-                        dci.reshape(*lead, 2), p1.reshape(*lead, -1))
+        return r, d, k, p1, list(zip(mix, axes, half))

@@ -239,6 +239,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
         sets = list(CASES) + (["case3-spectrum"] if "spectrum" in m else []) + snrs
         m["baseline"] = mfp_tests(loc, ds, db, sets, focalize_n)
     m["calibration"] = stored_scores(loc, ds)
+    m["interval_mass"] = loc.interval_mass
     m["figures"] = draw_all(m, out)
     write_json(out / "metrics.json", m)
     write_text(out / "README.md", report_markdown(m))
@@ -247,6 +248,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
 
 
 def report_markdown(m: dict) -> str:
+    from infer.calibration import interval_line
     p = PAPER
     rows = ["Brackets: 95 % intervals (Wilson for accuracy, percentile bootstrap for MAE) over the samples of each test.\n",
             "| case | step-1 accuracy % (paper) | ResNet50-2-2-R MAE km (paper) | ResNet50-2-2-D MAE m (paper) | "
@@ -303,6 +305,10 @@ def report_markdown(m: dict) -> str:
     for name, c in m["calibration"].items():
         cal.append(f"| {name} | {c['temperature']:.3f} | {c['fitted_on'] or 'not calibrated'} | "
                    f"{c['nll_before']:.3f} / {c['nll_after']:.3f} | {c['ece_before']:.3f} / {c['ece_after']:.3f} |")
+    if m.get("interval_mass"):
+        cal.append(f"\nThe cascade's {interval_line(m['interval_mass'])}: the masses its intervals span.")
+    else:
+        cal.append("\nThe cascade's 90 % intervals span a mass of 0.90 (no interval mass fitted: `infer calibrate --suite`).")
     figs = "\n".join(f"![{f}]({f})" for f in m["figures"])
     return (f"# Evaluation report\n\nBundle `{m['bundle']}`, data `{m['data']}`, backend {m['backend']}. "
             f"Paper: Niu et al., JASA 146(1), 2019 (Sec. III D).\n\n## Cases 1-4 (Figs. 7, 8, 13)\n\n"

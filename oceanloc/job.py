@@ -87,7 +87,7 @@ def run_job(job: Job) -> int:
     code = fit_all(job.train, job.data, job.runs, max_steps=job.max_steps)
     if code:
         return code
-    from infer.calibration import calibrate_bundle
+    from infer.calibration import calibrate_bundle, interval_line
     from infer.evaluate import evaluate
     from infer.mismatch import evaluate_suite
     from infer.trial import run_trial
@@ -99,8 +99,9 @@ def run_job(job: Job) -> int:
             write_suite(job.grid.path, folder, samples, seed, factors)
     stats = calibrate_bundle(job.runs, suite=calibration)
     t = [s["temperature"] for s in stats.values()]
+    mass = next(s["interval_mass"] for s in stats.values() if "interval_mass" in s)
     print(f"calibrate: {len(stats)} temperatures fitted on {calibration} (random environments of the grid's prior), "
-          f"T {min(t):.2f} to {max(t):.2f}", file=sys.stderr)
+          f"T {min(t):.2f} to {max(t):.2f}; {interval_line(mass)}", file=sys.stderr)
     stamp = {"bundle": sha256_file(job.runs / "models.json"), "data": sha256_file(job.data / "dataset.json"),
              "focalize": job.focalize}
     if _stale(job.out / "report", stamp):

@@ -109,6 +109,26 @@ def test_intervals_run_edge_to_edge_over_the_quantile_classes():
     np.testing.assert_array_equal(got, [[150, 250], [50, 450], [150, 350], [50, 450]])
 
 
+def test_the_interval_mass_is_the_smallest_that_covers():
+    """Beliefs uniform over 100 classes: truths spread like the belief need the nominal 0.90; truths
+    packed in its middle fifth need far less, and the fitted mass is the smallest that covers 90 %."""
+    from infer.calibration import fit_mass
+    from infer.cascade import credible
+    rng = np.random.default_rng(0)
+    values, probs = np.arange(100.0), np.full((4000, 100), 0.01)
+
+    def coverage(mass, truth):
+        ci = credible(probs, values, 0.5, mass)
+        return np.mean((ci[:, 0] <= truth) & (truth <= ci[:, 1]))
+    spread = rng.uniform(-0.5, 99.5, 4000)
+    fit = fit_mass(probs, values, 0.5, spread)
+    assert fit["mass"] == pytest.approx(0.90, abs=0.02) and fit["coverage_fitted"] >= 0.90
+    packed = rng.uniform(40, 60, 4000)
+    fit = fit_mass(probs, values, 0.5, packed)
+    assert fit["coverage_nominal"] == 1.0 and fit["coverage_fitted"] >= 0.90 and fit["mass"] < 0.25
+    assert coverage(fit["mass"], packed) == fit["coverage_fitted"] and coverage(fit["mass"] - 0.01, packed) < 0.90
+
+
 def test_routing_and_the_interval_mixture_on_crafted_logits(tiny_bundle):
     """One batch whose crafted step-1 logits send its samples to all four intervals: each sample's
     estimate comes from its own route's pair (a wrong selection fails), and its interval is of the
@@ -235,6 +255,22 @@ def test_temperatures_fit_on_a_calibration_suite_and_a_stored_one_changes_the_in
     assert all(s["nll_after"] <= s["nll_before"] + 1e-9 for s in stats.values())
     loc = Localizer(bundle)
     assert loc.calibrated_on["ResNet50-1"].endswith("(in-prior)")
+    # the interval mass per axis, fitted under the new temperatures: the cascade's intervals then hold
+    # 90 % of the calibration factor's continuous truths, and a smaller mass narrows them
+    from datagen.dataset.suite import read_suite
+    fitted = models["ResNet50-1"]["interval_mass"]
+    assert stats["ResNet50-1"]["interval_mass"] == fitted and fitted["set"].endswith("(in-prior)")
+    assert loc.mass == {"range": fitted["range"], "depth": fitted["depth"]} and 0 < min(loc.mass.values()) <= 1
+    f = read_suite(suite)[1]["in-prior"]
+    est = loc.localize(f.mag)
+    for ci, truth, axis in ((est.range_ci_km, f.range_m / 1e3, "range"), (est.depth_ci_m, f.depth_m, "depth")):
+        inside = np.mean((ci[:, 0] <= truth + 1e-9) & (truth <= ci[:, 1] + 1e-9))
+        assert inside == pytest.approx(fitted["fit"][axis]["coverage_fitted"]) and inside >= 0.90
+    write_entry(bundle, {**models["ResNet50-1"], "interval_mass": {**fitted, "range": 0.3, "depth": 0.3}})
+    narrow = Localizer(bundle).localize(f.mag)
+    assert np.diff(narrow.depth_ci_m, axis=1).mean() < np.diff(est.depth_ci_m, axis=1).mean()
+    assert np.array_equal(narrow.depth_m, est.depth_m)
+    models = read_bundle(bundle)
     with pytest.raises(ConfigError, match="--factor"):
         calibrate_bundle(bundle, suite=suite, factor="noise")  # not in this suite
     # a stored temperature changes the answer's uncertainty, not its argmax

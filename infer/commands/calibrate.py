@@ -18,10 +18,12 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from infer.calibration import calibrate_bundle
+    from infer.calibration import calibrate_bundle, interval_line
     if (args.suite is None) == (args.data is None):
         raise ConfigError("--suite/--data", args.suite or args.data, "one of them: a calibration suite, or a dataset")
     for name, s in calibrate_bundle(args.models, args.data, args.suite, args.factor).items():
         print(f"calibrate {name:<16} T {s['temperature']:6.3f}  NLL {s['nll_before']:.4f} -> {s['nll_after']:.4f}  "
               f"ECE {s['ece_before']:.4f} -> {s['ece_after']:.4f}  ({s['samples']} samples of {s['set']})")
+        if "interval_mass" in s:
+            print(f"calibrate {interval_line(s['interval_mass'])}")
     return 0
