@@ -94,6 +94,13 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
         from infer.mfp import Space
         space = Space.of_dataset(db.info)
         print(f"evaluate: focalized MFP on {focalize_n} samples of each of {len(names)} factors", file=sys.stderr, flush=True)
+        total, t_foc, done = sum(len(focal_picks(len(factors[f].mag), focalize_n)) for f in names), time.perf_counter(), []
+
+        def tick(factor: str):  # each sample takes tens of seconds: a line each
+            done.append(factor)
+            dt = time.perf_counter() - t_foc
+            print(f"evaluate: focalized MFP {len(done)}/{total} ({factor}), {dt / len(done):.1f} s per sample, "
+                  f"ETA {dt / len(done) * (total - len(done)):.0f} s", file=sys.stderr, flush=True)
     m = {"bundle": str(models), "suite": str(suite_dir), "replicas": str(db.root), "replica_count": found.replicas,
          "seed": suite["seed"], "prior": suite["prior"],
          "seconds_per_sample_batched": {"networks": net_s, "mfp": found.seconds / len(mags)}, "factors": {}}
@@ -115,7 +122,8 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
             "coverage_90": {"range": coverage(est.range_ci_km[s, 0], est.range_ci_km[s, 1], f.range_m / 1e3),
                             "depth": coverage(est.depth_ci_m[s, 0], est.depth_ci_m[s, 1], f.depth_m)}}
         if focalize_n:
-            m["factors"][name]["focalized"] = focalized(f, s, est, found, space, focalize_n, budget or {})
+            m["factors"][name]["focalized"] = focalized(f, s, est, found, space, focalize_n, budget or {},
+                                                        lambda name=name: tick(name))
     if focalize_n:
         m["focalized_pooled"] = focalized_pooled(m["factors"])
     out = Path(out)
@@ -127,17 +135,25 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     return m
 
 
-def focalized(f, s: slice, est, found, space, n: int, budget: dict) -> dict:
+def focal_picks(count: int, n: int) -> np.ndarray:
+    """The n samples (fewer if count is smaller) spread evenly over a factor's count."""
+    return np.unique(np.linspace(0, count - 1, n).round().astype(int))
+
+
+def focalized(f, s: slice, est, found, space, n: int, budget: dict, tick=lambda: None) -> dict:
     """Focalized MFP (infer.mfp.focalize, bounds from the training prior alone, started from the
     exhaustive match) on n samples spread over one factor, and the cascade and the exhaustive search
     on the same samples: each method's range and depth MAE there, with focalization's Eq. 14 reached
     (its residual: 0 only for a replica the waveguide model can match), evaluations and seconds, one
     sample per run."""
     from infer.mfp import focalize
-    pick = np.unique(np.linspace(0, len(f.mag) - 1, n).round().astype(int))
+    pick = focal_picks(len(f.mag), n)
     at = np.arange(s.start, s.stop)[pick]  # the samples' places among all the suite's
-    runs = [focalize(f.mag[i], space, x0=space.start(found, k), seed=int(k), ssp=space.start_ssp(found, k), **budget)
-            for i, k in zip(pick, at)]
+    runs = []
+    for i, k in zip(pick, at):
+        runs.append(focalize(f.mag[i], space, x0=space.start(found, k), seed=int(k), ssp=space.start_ssp(found, k),
+                             **budget))
+        tick()
 
     def errors(r_m, z_m) -> dict:
         dr, dz = (np.asarray(r_m) - f.range_m[pick]) / 1e3, np.asarray(z_m) - f.depth_m[pick]

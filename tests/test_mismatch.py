@@ -195,11 +195,14 @@ def test_the_suite_scores_both_methods_on_the_same_samples(suite, tiny_bundle, t
     assert bad.returncode == 2 and bad.stderr.startswith("error: --mismatch") and not (tmp_path / "x").exists()
 
 
-def test_focalization_runs_on_the_same_samples_as_the_other_methods(suite, tiny_bundle, tiny_dataset, tmp_path):
+def test_focalization_runs_on_the_same_samples_as_the_other_methods(suite, tiny_bundle, tiny_dataset, tmp_path, capsys):
     from datagen.dataset.suite import read_suite
     from infer.mismatch import evaluate_suite
     m = evaluate_suite(tiny_bundle, tiny_dataset[0], suite, tmp_path / "r", focalize_n=2,
                        budget={"popsize": 2, "maxiter": 1})
+    lines = [x for x in capsys.readouterr().err.splitlines() if x.startswith("evaluate: focalized MFP ")]
+    total = 2 * len(m["factors"])  # a progress line per sample, counted over every factor, with its ETA
+    assert [x.split()[3] for x in lines[1:]] == [f"{i}/{total}" for i in range(1, total + 1)] and "ETA 0 s" in lines[-1]
     _, factors = read_suite(suite)
     for name, f in m["factors"].items():
         foc = f["focalized"]
