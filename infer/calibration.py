@@ -95,11 +95,10 @@ def fit_mass(probs: np.ndarray, values: np.ndarray, half_bin: float, truth: np.n
     """The smallest probability mass in (0, 1] whose credible intervals (infer.cascade.credible) cover
     at least `target` of the truths (by bisection: intervals nest as the mass grows, so coverage never
     falls), with the coverage at the nominal mass `target` and at the fitted one."""
-    from infer.cascade import credible
+    from infer.cascade import covers, credible
 
     def covered(mass: float) -> float:
-        ci = credible(probs, values, half_bin, mass)
-        return float(np.mean((ci[:, 0] <= truth + 1e-9) & (truth <= ci[:, 1] + 1e-9)))
+        return float(np.mean(covers(credible(probs, values, half_bin, mass), truth)))
     lo, hi = 0.0, 1.0
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)

@@ -75,6 +75,11 @@ def credible(probs: np.ndarray, values: np.ndarray, half_bin: float, mass: float
     return np.stack([values[lo] - half_bin, values[hi] + half_bin], axis=1)
 
 
+def covers(ci: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Whether each interval (N, 2) holds its truth (N,), ends included."""
+    return (ci[:, 0] <= truth + 1e-9) & (truth <= ci[:, 1] + 1e-9)
+
+
 class Localizer:
     def __init__(self, bundle, backend: str = "torch", need=None):
         """need: the step-2 model names a use requires (default: the whole cascade). A bundle holding its

@@ -53,13 +53,12 @@ def winner(interval: list[float], first: str = "networks", second: str = "mfp") 
 def method_scores(r_true, z_true, r_est, z_est, k_true, k_est) -> dict:
     right = int(np.sum(k_est == k_true))
     return {"step1_accuracy_percent": 100 * right / len(k_true), "step1_accuracy_ci95": wilson(right, len(k_true)),
-            "range_mae_km": float(np.mean(np.abs(r_est - r_true)) / 1e3),
-            "range_mae_km_ci95": mae_interval((r_est - r_true) / 1e3),
-            "depth_mae_m": float(np.mean(np.abs(z_est - z_true))), "depth_mae_m_ci95": mae_interval(z_est - z_true)}
+            **mae_scores((r_est - r_true) / 1e3, z_est - z_true)}
 
 
 def coverage(lo, hi, truth) -> dict:
-    inside = int(np.sum((lo <= truth + 1e-9) & (truth <= hi + 1e-9)))
+    from infer.cascade import covers
+    inside = int(np.sum(covers(np.stack([lo, hi], axis=1), truth)))
     return {"percent": 100 * inside / len(truth), "ci95": wilson(inside, len(truth)),
             "mean_width": float(np.mean(hi - lo))}
 
