@@ -2,10 +2,11 @@
 # 2,904 seabeds as mini.yaml, each under a water column of its own drawn from the `thermocline`
 # family, so that the networks learn across profiles instead of the paper's one isovelocity column
 # (its first limitation, Sec. V). The prior spans summer columns (a warm mixed layer over a
-# thermocline, up to 40 m/s faster at the surface) through isovelocity to winter's upward-
-# refracting ones (up to 20 m/s slower at the surface); the mismatch suite's ssp-summer factor
-# reaches 50 m/s, past it. Validation and test environments keep the base file's isovelocity
-# column, so the paper's suite is asked unchanged.
+# thermocline, up to 50 m/s faster at the surface: the mismatch suite's ssp-summer factor draws
+# 20-50 m/s) through isovelocity to winter's upward-refracting ones (up to 20 m/s slower at the
+# surface). The bottom speed stops at 1495 m/s so that the fastest surface, 1545 m/s, stays below
+# the slowest sediment's 1550 m/s (a mode must be trapped). Validation and test environments keep
+# the base file's isovelocity column, so the paper's suite is asked unchanged.
 base: mini.yaml
 
 grid:
@@ -14,10 +15,10 @@ grid:
     ssp:
       family: thermocline
       seed: 19
-      surface_delta_m_s: [-20.0, 40.0]    # surface minus bottom speed, m/s
+      surface_delta_m_s: [-20.0, 50.0]    # surface minus bottom speed, m/s
       mixed_layer_m:     [0.0, 30.0]      # m
       thermocline_m:     [5.0, 80.0]      # m
-      bottom_m_s:        [1470.0, 1500.0] # m/s
+      bottom_m_s:        [1470.0, 1495.0] # m/s
   sediment:
     thickness:   [2.0, 30.0, 8]           # m, every 4 m (Table 2)
     speed:       [1550.0, 1650.0, 11]     # m/s, every 10 m/s (Table 2)

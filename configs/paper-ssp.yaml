@@ -10,10 +10,10 @@ grid:                                     # Table 2, training set, and a profile
     ssp:
       family: thermocline
       seed: 19
-      surface_delta_m_s: [-20.0, 40.0]    # surface minus bottom speed, m/s
+      surface_delta_m_s: [-20.0, 50.0]    # surface minus bottom speed, m/s
       mixed_layer_m:     [0.0, 30.0]      # m
       thermocline_m:     [5.0, 80.0]      # m
-      bottom_m_s:        [1470.0, 1500.0] # m/s
+      bottom_m_s:        [1470.0, 1495.0] # m/s
   sediment:
     thickness:   [2.0, 30.0, 8]           # m
     speed:       [1550.0, 1650.0, 11]     # m/s

@@ -16,10 +16,10 @@ Config (a grid config's `grid.water.ssp`; every span [lower, upper], drawn unifo
     ssp:
       family: thermocline
       seed: 19                        # the draws: environment i's profile comes from (seed, i) alone
-      surface_delta_m_s: [-20, 40]    # surface minus bottom speed (m/s): > 0 summer, < 0 winter
+      surface_delta_m_s: [-20, 50]    # surface minus bottom speed (m/s): > 0 summer, < 0 winter
       mixed_layer_m: [0, 30]          # m
       thermocline_m: [5, 80]          # m, thickness of the linear part
-      bottom_m_s: [1470, 1500]        # m/s
+      bottom_m_s: [1470, 1495]        # m/s
 
 A profile per environment, not an axis: the grid keeps its size and every environment a profile of
 its own, so the networks never see two environments that differ only in the water column. The draw
