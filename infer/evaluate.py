@@ -58,10 +58,20 @@ def wilson(k: int, n: int, level: float = CONFIDENCE) -> list[float]:
     return [100 * float(ci.low), 100 * float(ci.high)]
 
 
-def mean_interval(values, level: float = CONFIDENCE, seed: int = 0) -> list[float]:
-    """Percentile-bootstrap interval of the mean of values (samples resampled with replacement)."""
+def mean_interval(values, level: float = CONFIDENCE, seed: int = 0, groups=None) -> list[float]:
+    """Percentile-bootstrap interval of the mean of values: samples resampled with replacement, or,
+    given `groups` (a label per value, such as the environment a suite sample came from), whole groups
+    resampled (the cluster bootstrap), since samples that share an environment share their errors and
+    are not independent draws. One sample per group gives the plain bootstrap's interval exactly."""
     v = np.asarray(values, float)
-    means = v[np.random.default_rng(seed).integers(0, len(v), (BOOTSTRAP, len(v)))].mean(1)
+    rng = np.random.default_rng(seed)
+    if groups is None:
+        means = v[rng.integers(0, len(v), (BOOTSTRAP, len(v)))].mean(1)
+    else:
+        _, g = np.unique(np.asarray(groups), return_inverse=True)
+        sums, counts = np.bincount(g, weights=v), np.bincount(g).astype(float)
+        pick = rng.integers(0, len(sums), (BOOTSTRAP, len(sums)))
+        means = sums[pick].sum(1) / counts[pick].sum(1)
     return [float(np.quantile(means, (1 - level) / 2)), float(np.quantile(means, (1 + level) / 2))]
 
 

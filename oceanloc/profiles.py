@@ -6,7 +6,12 @@ strength of the suite's water columns, beside the span the training prior draws.
 
 The thermocline strength of a sample is its environment's surface sound speed minus its speed at the
 bottom (datagen.problem.profiles.strength): 0 for the isovelocity in-prior factor, 20-50 m/s for
-ssp-summer, a few m/s below 0 for ssp-winter. Each bin's accuracy has its Wilson interval.
+ssp-summer, a few m/s below 0 for ssp-winter.
+
+Every interval here is a cluster bootstrap over the suite's environments (infer.evaluate.mean_interval
+with groups): the 32 samples of one environment share its seabed and water column, so their errors
+are not independent draws, and an interval that treats them so (Wilson's) is too narrow. The
+sweeps' own per-sample Wilson intervals stay in profiles.json beside them.
 
 Writes OUT/profiles.json (every number), OUT/profiles.md (the table) and OUT/profiles.png.
 """
@@ -53,34 +58,49 @@ def read_runs(runs: dict, model: str) -> dict:
 
 def paired(results: dict, factors) -> dict:
     """Per factor, each later run's step-1 accuracy minus the first run's, both methods, on the same
-    samples: the difference in points with its paired bootstrap interval (a difference whose
-    interval holds 0 is not told apart)."""
+    samples: the difference in points with its paired interval, environments resampled (a difference
+    whose interval holds 0 is not told apart)."""
     from infer.evaluate import mean_interval
     labels = list(results)
     out = {}
     for name in factors:
         for method in ("networks", "mfp"):
-            base = results[labels[0]][method].get(name, {}).get("correct")
+            base = results[labels[0]][method].get(name, {})
             for label in labels[1:]:
-                other = results[label][method].get(name, {}).get("correct")
-                if base is None or other is None or len(base) != len(other):
+                other = results[label][method].get(name, {})
+                if "correct" not in base or "correct" not in other or other["env"] != base["env"]:
                     continue
-                d = 100 * (np.asarray(other, float) - np.asarray(base, float))
+                d = 100 * (np.asarray(other["correct"], float) - np.asarray(base["correct"], float))
                 out.setdefault(name, {})[f"{label} - {labels[0]} {method}"] = {
-                    "points": float(d.mean()), "ci95": mean_interval(d)}
+                    "points": float(d.mean()), "ci95": mean_interval(d, groups=base["env"])}
     return out
 
 
-def binned(correct, strength) -> list[dict]:
-    from infer.evaluate import wilson
+def clustered(scores: dict) -> dict:
+    """A table cell's headline interval again, environments resampled: step-1 accuracy from its
+    per-sample `correct`, a range or depth model's MAE from its `error` (keys ending `_ci95_env`)."""
+    from infer.evaluate import mean_interval
+    out = {}
+    if "correct" in scores:
+        out["step1_accuracy_ci95_env"] = mean_interval(100 * np.asarray(scores["correct"], float), groups=scores["env"])
+    for key in ("range_mae_km", "depth_mae_m"):
+        if key in scores and "error" in scores:
+            out[f"{key}_ci95_env"] = mean_interval(np.abs(np.asarray(scores["error"], float)), groups=scores["env"])
+    return out
+
+
+def binned(correct, strength, groups) -> list[dict]:
+    """Step-1 accuracy per bin of thermocline strength, its interval over the bin's environments."""
+    from infer.evaluate import mean_interval
+    correct, groups = np.asarray(correct, float), np.asarray(groups)
     rows = []
     for lo, hi in zip(STRENGTH_BINS[:-1], STRENGTH_BINS[1:]):
         k = (strength >= lo) & (strength < hi)
         if k.sum():
-            right = int(np.sum(np.asarray(correct)[k]))
             rows.append({"strength_m_s": [float(lo), float(hi)], "mean_strength_m_s": float(strength[k].mean()),
-                         "samples": int(k.sum()), "step1_accuracy_percent": 100 * right / int(k.sum()),
-                         "step1_accuracy_ci95": wilson(right, int(k.sum()))})
+                         "samples": int(k.sum()), "environments": len(set(groups[k])),
+                         "step1_accuracy_percent": 100 * float(correct[k].mean()),
+                         "step1_accuracy_ci95": mean_interval(100 * correct[k], groups=groups[k])})
     return rows
 
 
@@ -96,18 +116,20 @@ def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
     m = {"model": model, "suite": str(suite_dir), "runs": {k: str(v) for k, v in runs.items()}, "table": {},
          "strength": {}, "priors": {k: r["prior"] for k, r in results.items()}}
     for name in factors:
-        m["table"][name] = {f"{label} {method}": {k: v for k, v in r[method][name].items()
-                                                  if not isinstance(v, list) or k.endswith("_ci95")}
+        m["table"][name] = {f"{label} {method}": {**{k: v for k, v in r[method][name].items()
+                                                     if not isinstance(v, list) or k.endswith("_ci95")},
+                                                  **clustered(r[method][name])}
                             for label, r in results.items() for method in ("networks", "mfp")}
     for label, r in results.items():
         for method in ("networks", "mfp"):
-            correct, strength = [], []
+            correct, strength, groups = [], [], []
             for name in PROFILE_FACTORS:
                 if name in factors and "correct" in r[method].get(name, {}):
                     correct += r[method][name]["correct"]
                     strength += strengths(suite, name, r[method][name]["env"]).tolist()
+                    groups += [f"{name}/{e}" for e in r[method][name]["env"]]  # env indices count per factor
             if correct:
-                m["strength"][f"{label} {method}"] = binned(np.array(correct), np.array(strength))
+                m["strength"][f"{label} {method}"] = binned(correct, np.array(strength), groups)
     m["paired"] = paired(results, factors)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -120,14 +142,15 @@ def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
 def markdown(m: dict) -> str:
     cols = list(next(iter(m["table"].values())))
     lines = [f"{m['model']} alone and exhaustive MFP over each dataset's replicas, on the same suite samples "
-             f"({m['suite']}); step-1 accuracy % (95 % Wilson interval), or MAE where the model is a range or "
-             "depth model.", "", "| factor | samples | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+             f"({m['suite']}); step-1 accuracy % (95 % interval, the suite's environments resampled), or MAE "
+             "where the model is a range or depth model.", "", "| factor | samples | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
     for name, row in m["table"].items():
         cells = [_cell(row[c]) for c in cols]
         lines.append(f"| {name} | {next(iter(row.values()))['samples']} | " + " | ".join(cells) + " |")
     if m.get("paired"):
         pairs = list(dict.fromkeys(k for v in m["paired"].values() for k in v))
-        lines += ["", "Paired differences in step-1 accuracy (points, 95 % bootstrap interval over the same samples):",
+        lines += ["", "Paired differences in step-1 accuracy (points, on the same samples; 95 % interval, "
+                  "environments resampled):",
                   "", "| factor | " + " | ".join(pairs) + " |", "|---|" + "---|" * len(pairs)]
         for name, row in m["paired"].items():
             lines.append(f"| {name} | " + " | ".join(
@@ -142,7 +165,8 @@ def _cell(scores: dict) -> str:
     if key is None:
         return ""
     fmt = ".1f" if key.endswith("_percent") else ".2f"
-    lo, hi = scores[key.replace("_percent", "") + "_ci95"]  # step1_accuracy_ci95, range_mae_km_ci95
+    ci = key.replace("_percent", "") + "_ci95"  # step1_accuracy_ci95, range_mae_km_ci95
+    lo, hi = scores.get(f"{ci}_env", scores[ci])
     return f"{scores[key]:{fmt}} ({lo:{fmt}}-{hi:{fmt}})"
 
 
@@ -174,7 +198,7 @@ def draw(m: dict, path: Path) -> Path:
     ax.set_ylim(0, 102)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
-    ax.set_title("Range interval under the suite's water columns (95 % Wilson intervals)")
+    ax.set_title("Range interval under the suite's water columns (95 % intervals over environments)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -242,3 +242,21 @@ def test_the_reports_intervals_cover_what_they_say():
     covered = sum(lo <= np.sqrt(2 / np.pi) <= hi for lo, hi in (mae_interval(rng.normal(0, 1, 71)) for _ in range(100)))
     assert 88 <= covered <= 99
     assert mae_interval([1.0, -1.0, 1.0]) == [1.0, 1.0]
+
+
+def test_the_cluster_bootstrap_covers_where_the_plain_one_does_not():
+    """Samples that share an environment share its error: 32 environments of 32 samples, each
+    environment's samples offset by one draw of N(0, 1) plus their own N(0, 0.1). Resampling whole
+    environments covers the true mean 0 in about 95 of 100 draws; resampling samples, as if 1,024 were
+    independent, covers it far less often. One sample per group is the plain bootstrap exactly."""
+    import numpy as np
+
+    from infer.evaluate import mean_interval
+    rng = np.random.default_rng(7)
+    env = np.repeat(np.arange(32), 32)
+    draws = [rng.normal(0, 1, 32)[env] + rng.normal(0, 0.1, env.size) for _ in range(100)]
+    clustered = sum(lo <= 0 <= hi for lo, hi in (mean_interval(v, groups=env) for v in draws))
+    plain = sum(lo <= 0 <= hi for lo, hi in (mean_interval(v) for v in draws))
+    assert 88 <= clustered <= 99 and plain < 40
+    v = rng.normal(0, 1, 50)
+    assert mean_interval(v, groups=np.arange(50)) == mean_interval(v)

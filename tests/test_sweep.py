@@ -93,6 +93,12 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     m = json.loads((tmp_path / "p" / "profiles.json").read_text())
     assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_percent"] == step1["ssp-summer"]["step1_accuracy_percent"]
     assert m["table"]["ssp-winter"]["again mfp"]["step1_accuracy_percent"] == mfp["ssp-winter"]["step1_accuracy_percent"]
+    from infer.evaluate import mean_interval  # its intervals resample the suite's environments, not samples
+    summer = step1["ssp-summer"]
+    assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_ci95_env"] == \
+        mean_interval(100 * np.asarray(summer["correct"], float), groups=summer["env"])
+    lo, hi = m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_ci95_env"]
+    assert f"| {summer['step1_accuracy_percent']:.1f} ({lo:.1f}-{hi:.1f}) |" in (tmp_path / "p" / "profiles.md").read_text()
     bins = m["strength"]["iso networks"]
     at = lambda lo, hi: sum(b["samples"] for b in bins if lo <= b["strength_m_s"][0] and b["strength_m_s"][1] <= hi)  # noqa: E731
     assert at(-1, 1) == len(factors["in-prior"].mag)  # isovelocity: strength 0
