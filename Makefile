@@ -26,8 +26,9 @@ $(PYTHON):
 
 # A stamp per extra, remade when the lock or pyproject.toml change.
 # pip's own output (its notes on the machine's package indexes, say) goes to $(VENV)/pip.log, and to the
-# screen only when the install fails.
-PIP := $(PYTHON) -m pip install -q -c $(LOCK)
+# screen only when the install fails. --no-compile: pip would byte-compile every installed module (all of
+# torch and ray), about 40 s here; Python compiles the few hundred the project imports on first use.
+PIP := $(PYTHON) -m pip install -q --no-compile -c $(LOCK)
 $(VENV)/.oceanloc-run: $(LOCK) pyproject.toml | $(PYTHON)
 	@echo "installing the locked packages into $(VENV) (pip's output: $(VENV)/pip.log)"
 	@$(PIP) -e . > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
