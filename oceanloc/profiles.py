@@ -57,22 +57,22 @@ def read_runs(runs: dict, model: str) -> dict:
 
 
 def paired(results: dict, factors) -> dict:
-    """Per factor, each later run's step-1 accuracy minus the first run's, both methods, on the same
-    samples: the difference in points with its paired interval, environments resampled (a difference
-    whose interval holds 0 is not told apart)."""
+    """Per factor, on the same samples: each later run's step-1 accuracy minus the first run's, both
+    methods, then each run's networks minus its own search; the difference in points with its paired
+    interval, environments resampled (a difference whose interval holds 0 is not told apart)."""
     from infer.evaluate import mean_interval
     labels = list(results)
+    pairs = [(f"{label} - {labels[0]} {method}", results[label][method], results[labels[0]][method])
+             for method in ("networks", "mfp") for label in labels[1:]]
+    pairs += [(f"{label} networks - mfp", r["networks"], r["mfp"]) for label, r in results.items()]
     out = {}
     for name in factors:
-        for method in ("networks", "mfp"):
-            base = results[labels[0]][method].get(name, {})
-            for label in labels[1:]:
-                other = results[label][method].get(name, {})
-                if "correct" not in base or "correct" not in other or other["env"] != base["env"]:
-                    continue
-                d = 100 * (np.asarray(other["correct"], float) - np.asarray(base["correct"], float))
-                out.setdefault(name, {})[f"{label} - {labels[0]} {method}"] = {
-                    "points": float(d.mean()), "ci95": mean_interval(d, groups=base["env"])}
+        for key, first, second in pairs:
+            a, b = first.get(name, {}), second.get(name, {})
+            if "correct" not in a or "correct" not in b or a["env"] != b["env"]:
+                continue
+            d = 100 * (np.asarray(a["correct"], float) - np.asarray(b["correct"], float))
+            out.setdefault(name, {})[key] = {"points": float(d.mean()), "ci95": mean_interval(d, groups=a["env"])}
     return out
 
 

@@ -105,6 +105,8 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     assert at(20, 55) == len(factors["ssp-summer"].mag) and at(-25, -1) == len(factors["ssp-winter"].mag)
     assert m["priors"] == {"iso": None, "again": None}  # the tiny dataset draws no profile
     assert m["paired"]["ssp-summer"]["again - iso networks"] == {"points": 0.0, "ci95": [0.0, 0.0]}  # the same answers
+    against = m["paired"]["ssp-summer"]["iso networks - mfp"]  # and each run's networks against its own search
+    assert against["points"] == pytest.approx(100 * (np.mean(summer["correct"]) - np.mean(mfp["ssp-summer"]["correct"])))
     assert "| ssp-summer | 64 |" in (tmp_path / "p" / "profiles.md").read_text()
     assert (tmp_path / "p" / "profiles.png").stat().st_size > 20_000
     bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={tmp_path / 'other'}",
