@@ -2,15 +2,19 @@
 # the mini dataset (one isovelocity column) and on mini-ssp's (a profile drawn per environment), each
 # scored on one mismatch suite with the exhaustive search over its own replicas, then side by side:
 #   python -m datagen mismatch --config mini --out out/suite-ssp --samples 1024 --factors in-prior ssp-summer ssp-winter
-#   python -m oceanloc sweep --sweep mini-ssp --data out/mini/data --out out/ssp/isovelocity --mismatch out/suite-ssp
-#   python -m oceanloc sweep --sweep mini-ssp --data out/mini-ssp/data --out out/ssp/drawn --mismatch out/suite-ssp
+#   python -m oceanloc sweep --sweep mini-ssp --variants mini --data out/mini/data --out out/ssp/isovelocity --mismatch out/suite-ssp
+#   python -m oceanloc sweep --sweep mini-ssp --variants mini --data out/mini-ssp/data --out out/ssp/drawn --mismatch out/suite-ssp
 #   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn --mismatch out/suite-ssp
 # ResNet50-1, the model the goal names (step-1 accuracy on the refracting factors within 3 points of
-# the isovelocity one), at make mini's budget for it (0.15 epoch, 6,500 steps of 384): about 40
-# minutes of both cores per dataset here in fp32, and the search about 8. The comparison is between
+# the isovelocity one), at make mini's budget for it (0.15 epoch, 6,500 steps of 384): 15-30
+# minutes of both cores per dataset here, and the search about 4. The comparison is between
 # datasets, at equal training; add ResNet50-2-2-R to `models` for range.
+# `passes-3x` asks whether more passes close the drawn model's own gap (three times the budget):
+#   python -m oceanloc sweep --sweep mini-ssp --variants passes-3x --data out/mini-ssp/data --out out/ssp/drawn-3x --mismatch out/suite-ssp
+#   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn drawn-3x=out/ssp/drawn-3x --mismatch out/suite-ssp
 config: mini
 models: [ResNet50-1]
 common: {}
 variants:
   mini: {}
+  passes-3x: {schedule: {epochs: {interval: 0.45}}}
