@@ -143,7 +143,8 @@ def markdown(m: dict) -> str:
     cols = list(next(iter(m["table"].values())))
     lines = [f"{m['model']} alone and exhaustive MFP over each dataset's replicas, on the same suite samples "
              f"({m['suite']}); step-1 accuracy % (95 % interval, the suite's environments resampled), or MAE "
-             "where the model is a range or depth model.", "", "| factor | samples | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+             "where the model is a range or depth model.", "",
+             "| factor | samples | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
     for name, row in m["table"].items():
         cells = [_cell(row[c]) for c in cols]
         lines.append(f"| {name} | {next(iter(row.values()))['samples']} | " + " | ".join(cells) + " |")
