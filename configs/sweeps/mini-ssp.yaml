@@ -6,9 +6,9 @@
 #   python -m oceanloc sweep --sweep mini-ssp --variants mini --data out/mini-ssp/data --out out/ssp/drawn --mismatch out/suite-ssp
 #   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn --mismatch out/suite-ssp
 # ResNet50-1, the model the goal names (step-1 accuracy on the refracting factors within 3 points of
-# the isovelocity one), at make mini's budget for it (0.15 epoch, 6,500 steps of 384): 15-30
-# minutes of both cores per dataset here, and the search about 4. The comparison is between
-# datasets, at equal training; add ResNet50-2-2-R to `models` for range.
+# the isovelocity one), at make mini's budget for it (0.15 epoch, 6,500 steps of 384): about 15
+# minutes of both cores per dataset alone here in bf16, and the search about 4. The comparison is
+# between datasets, at equal training; add ResNet50-2-2-R to `models` for range.
 # `passes-3x` asks whether more passes close the drawn model's own gap (three times the budget):
 #   python -m oceanloc sweep --sweep mini-ssp --variants passes-3x --data out/mini-ssp/data --out out/ssp/drawn-3x --mismatch out/suite-ssp
 #   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn drawn-3x=out/ssp/drawn-3x --mismatch out/suite-ssp
