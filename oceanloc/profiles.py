@@ -1,8 +1,9 @@
 """Training across sound-speed profiles, measured (`python -m oceanloc profiles`): sweeps of the same
 recipe on datasets with and without a profile prior (oceanloc.sweep --mismatch, one sweep per
-dataset), scored on one mismatch suite, side by side: each model alone and the exhaustive search
-over each sweep's own replicas, factor by factor, and step-1 accuracy against the thermocline
-strength of the suite's water columns, beside the span the training prior draws.
+dataset, or more on one dataset: another budget, say), scored on one mismatch suite, side by side:
+each model alone and the exhaustive search over each dataset's replicas (listed once however many
+sweeps share the dataset), factor by factor, and step-1 accuracy against the thermocline strength
+of the suite's water columns, beside the span the training prior draws.
 
 The thermocline strength of a sample is its environment's surface sound speed minus its speed at the
 bottom (datagen.problem.profiles.strength): 0 for the isovelocity in-prior factor, 20-50 m/s for
@@ -31,8 +32,11 @@ STRENGTH_BINS = np.array([-25.0, -10.0, -5.0, -1.0, 1.0, 20.0, 30.0, 40.0, 55.0]
 
 
 def read_runs(runs: dict, model: str) -> dict:
-    """label -> {networks: factor scores, mfp: factor scores, prior: the dataset's profile prior or None}."""
-    from datagen.dataset.manifest import read_dataset
+    """label -> {networks: factor scores, mfp: factor scores, search: the label whose search over the
+    same replicas stands for this run's (the first run on that dataset), prior: the dataset's profile
+    prior or None}. Two sweeps on one dataset searched the same replicas: their searches are one
+    method, listed once."""
+    from datagen.dataset.manifest import dataset_id, read_dataset
     from oceanloc.sweep import MFP_RESULT
     out = {}
     for label, folder in runs.items():
@@ -47,9 +51,11 @@ def read_runs(runs: dict, model: str) -> dict:
         mfp = json.loads(mfp.read_text())
         if mfp["suite"] != row["mismatch"]["suite"]:
             raise ConfigError("--runs", f"{label}={folder}", "its model and its search scored on the same suite")
+        data = mfp.get("dataset") or dataset_id(mfp["data"])  # sweeps before the search kept its dataset's id
+        first = next((k for k, r in out.items() if r["dataset"] == data), label)
         out[label] = {"variant": found[0].parent.parent.name, "suite": row["mismatch"]["suite"],
-                      "networks": row["mismatch"]["factors"], "mfp": mfp["factors"],
-                      "prior": read_dataset(mfp["data"]).get("ssp_prior")}
+                      "networks": row["mismatch"]["factors"], "mfp": mfp["factors"], "dataset": data,
+                      "search": first, "prior": read_dataset(mfp["data"]).get("ssp_prior")}
     suites = {json.dumps(r["suite"], sort_keys=True) for r in out.values()}
     if len(suites) != 1:
         raise ConfigError("--runs", list(runs), "sweeps scored on one and the same suite")
@@ -57,14 +63,17 @@ def read_runs(runs: dict, model: str) -> dict:
 
 
 def paired(results: dict, factors) -> dict:
-    """Per factor, on the same samples: each later run's step-1 accuracy minus the first run's, both
-    methods, then each run's networks minus its own search; the difference in points with its paired
-    interval, environments resampled (a difference whose interval holds 0 is not told apart)."""
+    """Per factor, on the same samples: each later run's step-1 accuracy minus the first run's, the
+    networks, then each other dataset's search minus the first's, then each run's networks minus its
+    dataset's search; the difference in points with its paired interval, environments resampled (a
+    difference whose interval holds 0 is not told apart)."""
     from infer.evaluate import mean_interval
     labels = list(results)
-    pairs = [(f"{label} - {labels[0]} {method}", results[label][method], results[labels[0]][method])
-             for method in ("networks", "mfp") for label in labels[1:]]
-    pairs += [(f"{label} networks - mfp", r["networks"], r["mfp"]) for label, r in results.items()]
+    first = results[labels[0]]
+    searches = [label for label, r in results.items() if r["search"] == label]
+    pairs = [(f"{label} - {labels[0]} networks", results[label]["networks"], first["networks"]) for label in labels[1:]]
+    pairs += [(f"{label} - {labels[0]} mfp", results[label]["mfp"], first["mfp"]) for label in searches[1:]]
+    pairs += [(f"{label} networks - mfp", r["networks"], results[r["search"]]["mfp"]) for label, r in results.items()]
     out = {}
     for name in factors:
         for key, first, second in pairs:
@@ -114,14 +123,15 @@ def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
     if next(iter(results.values()))["suite"] != suite_id(suite):
         raise ConfigError("--mismatch", str(suite_dir), "the suite the sweeps were scored on")
     m = {"model": model, "suite": str(suite_dir), "runs": {k: str(v) for k, v in runs.items()}, "table": {},
-         "strength": {}, "priors": {k: r["prior"] for k, r in results.items()}}
+         "strength": {}, "priors": {k: r["prior"] for k, r in results.items()},
+         "searches": {k: r["search"] for k, r in results.items()}}
     for name in factors:
         m["table"][name] = {f"{label} {method}": {**{k: v for k, v in r[method][name].items()
                                                      if not isinstance(v, list) or k.endswith("_ci95")},
                                                   **clustered(r[method][name])}
-                            for label, r in results.items() for method in ("networks", "mfp")}
+                            for label, r in results.items() for method in methods(r, label)}
     for label, r in results.items():
-        for method in ("networks", "mfp"):
+        for method in methods(r, label):
             correct, strength, groups = [], [], []
             for name in PROFILE_FACTORS:
                 if name in factors and "correct" in r[method].get(name, {}):
@@ -139,11 +149,18 @@ def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
     return m
 
 
+def methods(run: dict, label: str) -> tuple:
+    """The columns a run brings: its networks, and its search where it is the first on its dataset."""
+    return ("networks", "mfp") if run["search"] == label else ("networks",)
+
+
 def markdown(m: dict) -> str:
     cols = list(next(iter(m["table"].values())))
     lines = [f"{m['model']} alone and exhaustive MFP over each dataset's replicas, on the same suite samples "
              f"({m['suite']}); step-1 accuracy % (95 % interval, the suite's environments resampled), or MAE "
-             "where the model is a range or depth model.", "",
+             "where the model is a range or depth model."
+             + "".join(f" {k}'s search is {v}'s: the same replicas." for k, v in m["searches"].items() if k != v),
+             "",
              "| factor | samples | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
     for name, row in m["table"].items():
         cells = [_cell(row[c]) for c in cols]
@@ -182,7 +199,7 @@ def draw(m: dict, path: Path) -> Path:
     labels = list(m["runs"])
     for i, label in enumerate(labels):
         prior = m["priors"][label]
-        if prior:
+        if prior and m["searches"][label] == label:  # one shade per dataset
             lo, hi = prior["surface_delta_m_s"]
             ax.axvspan(lo, hi, color=colors[i], alpha=0.08, label=f"{label}: training prior's surface jump")
         for method, style in (("networks", "-o"), ("mfp", "--s")):

@@ -21,8 +21,9 @@ not retrained. Writes OUT/sweep.csv and OUT/sweep.md.
 With --mismatch SUITE (`python -m datagen mismatch`) every model is also scored alone on each of the
 suite's factors (infer.mismatch.alone_suite: step-1 accuracy, or the range or depth MAE inside its
 interval, with intervals; one column per factor) and the exhaustive search over DATA's replicas on
-the same samples, once per sweep (infer.mismatch.mfp_suite, OUT/mfp-mismatch.json): so two sweeps on
-two datasets (isovelocity and drawn profiles, say) compare networks and search under the same suite.
+the same samples, once per sweep, suite and dataset (infer.mismatch.mfp_suite, OUT/mfp-mismatch.json,
+which names the dataset by its id): so two sweeps on two datasets (isovelocity and drawn profiles,
+say) compare networks and search under the same suite.
 """
 from __future__ import annotations
 
@@ -140,10 +141,12 @@ def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[
             write_json(result, row)
         rows.append({"variant": variant, **row})
     if suite is not None:
-        mfp = Path(out) / MFP_RESULT
-        if not mfp.is_file() or json.loads(mfp.read_text()).get("suite") != suite_id(suite):
+        from datagen.dataset.manifest import dataset_id
+        mfp, key = Path(out) / MFP_RESULT, {"suite": suite_id(suite), "dataset": dataset_id(data)}
+        # kept only for the same suite and the same replicas: a rerun on other data searches again
+        if not mfp.is_file() or {k: json.loads(mfp.read_text()).get(k) for k in key} != key:
             from infer.mismatch import mfp_suite
-            write_json(mfp, {"suite": suite_id(suite), "data": str(data), **mfp_suite(data, mismatch)})
+            write_json(mfp, {**key, "data": str(data), **mfp_suite(data, mismatch)})
     write_table(rows, out)
     return rows
 

@@ -28,8 +28,10 @@ def test_second_job_on_the_same_output_is_refused_and_the_first_finishes(tmp_pat
     out = tmp_path / "out"
     first = subprocess.Popen(generate_cmd(out), cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
+    # One budget for the whole first job, its start-up included: Ray's start alone can take a minute on a
+    # loaded machine, so a separate, shorter wait for its first shard failed runs that were only slow.
+    deadline = time.monotonic() + 420
     try:
-        deadline = time.monotonic() + 60
         while not (out / "train").exists():  # the first job holds the lock and is writing shards
             assert first.poll() is None and time.monotonic() < deadline, first.communicate()
             time.sleep(0.2)
@@ -39,7 +41,7 @@ def test_second_job_on_the_same_output_is_refused_and_the_first_finishes(tmp_pat
         lines = second.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: --out:"), second.stderr
         assert f"held by job {holder['job']} on host {socket.gethostname()}, pid {first.pid}" in lines[0]
-        stdout, stderr = first.communicate(timeout=300)
+        stdout, stderr = first.communicate(timeout=max(1.0, deadline - time.monotonic()))
     finally:
         first.kill()
     assert first.returncode == 0, stderr[-3000:]

@@ -85,14 +85,17 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     bad = sweep_cli("--sweep", s, "--data", data, "--out", tmp_path / "other", "--mismatch", tmp_path / "nowhere")
     assert bad.returncode == 2 and "error: --mismatch:" in bad.stderr and not (tmp_path / "other" / "base").exists()
 
-    # side by side (here one sweep under two labels): the table is each sweep's own numbers, and every
-    # sample of the profile factors lands in the bin of its column's strength
+    # side by side (here one sweep under two labels): the table is each sweep's own numbers, the search
+    # over the one dataset's replicas listed once, and every sample of the profile factors lands in the
+    # bin of its column's strength
     r = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={out}", f"again={out}",
                         "--mismatch", str(tiny_suite), "--out", str(tmp_path / "p")], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-3000:]
     m = json.loads((tmp_path / "p" / "profiles.json").read_text())
     assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_percent"] == step1["ssp-summer"]["step1_accuracy_percent"]
-    assert m["table"]["ssp-winter"]["again mfp"]["step1_accuracy_percent"] == mfp["ssp-winter"]["step1_accuracy_percent"]
+    assert m["table"]["ssp-winter"]["iso mfp"]["step1_accuracy_percent"] == mfp["ssp-winter"]["step1_accuracy_percent"]
+    assert list(m["table"]["ssp-winter"]) == ["iso networks", "iso mfp", "again networks"]
+    assert m["searches"] == {"iso": "iso", "again": "iso"} and "again's search is iso's" in (tmp_path / "p" / "profiles.md").read_text()
     from infer.evaluate import mean_interval  # its intervals resample the suite's environments, not samples
     summer = step1["ssp-summer"]
     assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_ci95_env"] == \
@@ -107,6 +110,8 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     assert m["paired"]["ssp-summer"]["again - iso networks"] == {"points": 0.0, "ci95": [0.0, 0.0]}  # the same answers
     against = m["paired"]["ssp-summer"]["iso networks - mfp"]  # and each run's networks against its own search
     assert against["points"] == pytest.approx(100 * (np.mean(summer["correct"]) - np.mean(mfp["ssp-summer"]["correct"])))
+    assert m["paired"]["ssp-summer"]["again networks - mfp"] == against  # the same search, not one of its own
+    assert "again - iso mfp" not in m["paired"]["ssp-summer"]  # no search is paired with itself
     assert "| ssp-summer | 64 |" in (tmp_path / "p" / "profiles.md").read_text()
     assert (tmp_path / "p" / "profiles.png").stat().st_size > 20_000
     bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={tmp_path / 'other'}",
