@@ -6,12 +6,15 @@ The question: where is the source, anywhere in 1-20 km and 2-60 m. The networks 
 cascade (step 1 over 1-20 km, then the routed range and depth models) and its 90 % credible
 intervals; MFP with the best of every replica of the replica database (DATA's training shards, or
 --replicas: the training grid, never an evaluation environment) over 1-20 km and every depth, its
-step-1 interval the one its range falls in. Per factor and method: step-1 accuracy (Eq. 9) with its
-Wilson interval, range and depth MAE (Eq. 10) with percentile-bootstrap intervals, and the paired
-difference of the two methods' absolute errors on the same samples (bootstrap over samples): the
-winner is the method whose MAE is lower with the difference's interval excluding 0, else "tie".
-Coverage of the cascade's 90 % intervals with Wilson intervals: truths are continuous positions,
-so a class-centre interval cannot pass by sitting on the grid.
+step-1 interval the one its range falls in. Per factor and method: step-1 accuracy (Eq. 9), range and
+depth MAE (Eq. 10), and the paired difference of the two methods' absolute errors on the same
+samples: the winner is the method whose MAE is lower with the difference's interval excluding 0,
+else "tie". Coverage of the cascade's 90 % intervals: truths are continuous positions, so a
+class-centre interval cannot pass by sitting on the grid.
+
+Every interval is a cluster bootstrap over the factor's environments (infer.evaluate.mean_interval
+with groups): the samples of one environment share its seabed and water column, so their errors are
+not independent draws, and intervals over samples (Wilson's, the plain bootstrap) are too narrow.
 
 With --focalize N, focalized MFP (infer.mfp.focalize: bounds from the training prior alone, started
 from each sample's exhaustive match) runs on N samples spread over each factor, and all three methods
@@ -34,14 +37,14 @@ import numpy as np
 
 from datagen.common.errors import ConfigError
 from datagen.common.files import write_json, write_text
-from infer.evaluate import CONFIDENCE, mae_interval, mean_interval, wilson
+from infer.evaluate import CONFIDENCE, mean_interval
 
 METHODS = ("networks", "mfp")
 
 
-def paired_interval(a, b, level: float = CONFIDENCE) -> list[float]:
-    """Percentile-bootstrap interval of mean |a| - mean |b| over the same resampled samples."""
-    return mean_interval(np.abs(np.asarray(a, float)) - np.abs(np.asarray(b, float)), level, seed=1)
+def paired_interval(a, b, groups, level: float = CONFIDENCE) -> list[float]:
+    """Interval of mean |a| - mean |b| over the same resampled environments (groups: each sample's)."""
+    return mean_interval(np.abs(np.asarray(a, float)) - np.abs(np.asarray(b, float)), level, seed=1, groups=groups)
 
 
 def winner(interval: list[float], first: str = "networks", second: str = "mfp") -> str:
@@ -50,17 +53,26 @@ def winner(interval: list[float], first: str = "networks", second: str = "mfp") 
     return first if interval[1] < 0 else second if interval[0] > 0 else "tie"
 
 
-def method_scores(r_true, z_true, r_est, z_est, k_true, k_est) -> dict:
-    right = int(np.sum(k_est == k_true))
-    return {"step1_accuracy_percent": 100 * right / len(k_true), "step1_accuracy_ci95": wilson(right, len(k_true)),
-            **mae_scores((r_est - r_true) / 1e3, z_est - z_true)}
+def share(hit, groups) -> tuple[float, list[float]]:
+    """The percentage of samples where hit holds, and its interval over environments."""
+    hit = 100 * np.asarray(hit, float)
+    return float(hit.mean()), mean_interval(hit, groups=groups)
 
 
-def coverage(lo, hi, truth) -> dict:
+def accuracy(right, groups) -> dict:
+    """Step-1 accuracy (Eq. 9) of per-sample hits, with its interval over environments."""
+    percent, ci = share(right, groups)
+    return {"step1_accuracy_percent": percent, "step1_accuracy_ci95": ci}
+
+
+def method_scores(r_true, z_true, r_est, z_est, k_true, k_est, groups) -> dict:
+    return {**accuracy(k_est == k_true, groups), **mae_scores((r_est - r_true) / 1e3, z_est - z_true, groups)}
+
+
+def coverage(lo, hi, truth, groups) -> dict:
     from infer.cascade import covers
-    inside = int(np.sum(covers(np.stack([lo, hi], axis=1), truth)))
-    return {"percent": 100 * inside / len(truth), "ci95": wilson(inside, len(truth)),
-            "mean_width": float(np.mean(hi - lo))}
+    percent, ci = share(covers(np.stack([lo, hi], axis=1), truth), groups)
+    return {"percent": percent, "ci95": ci, "mean_width": float(np.mean(hi - lo))}
 
 
 def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replicas=None, focalize_n: int = 0,
@@ -109,17 +121,18 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
         s = slice(i, i + len(f.mag))
         i += len(f.mag)
         k_true = label(loc.step1, f.range_m)
-        net = method_scores(f.range_m, f.depth_m, est.range_km[s] * 1e3, est.depth_m[s], k_true, est.interval[s])
+        net = method_scores(f.range_m, f.depth_m, est.range_km[s] * 1e3, est.depth_m[s], k_true, est.interval[s], f.env)
         mfp = method_scores(f.range_m, f.depth_m, found.range_m[s], found.depth_m[s], k_true,
-                            label(loc.step1, np.clip(found.range_m[s], *loc.step1.interval_m)))
-        dr = paired_interval(est.range_km[s] - f.range_m / 1e3, (found.range_m[s] - f.range_m) / 1e3)
-        dz = paired_interval(est.depth_m[s] - f.depth_m, found.depth_m[s] - f.depth_m)
+                            label(loc.step1, np.clip(found.range_m[s], *loc.step1.interval_m)), f.env)
+        dr = paired_interval(est.range_km[s] - f.range_m / 1e3, (found.range_m[s] - f.range_m) / 1e3, f.env)
+        dz = paired_interval(est.depth_m[s] - f.depth_m, found.depth_m[s] - f.depth_m, f.env)
         m["factors"][name] = {
             "samples": len(f.mag), "networks": net, "mfp": mfp,
             "range_mae_difference_km_ci95": dr, "depth_mae_difference_m_ci95": dz,
             "range_winner": winner(dr), "depth_winner": winner(dz),
-            "coverage_90": {"range": coverage(est.range_ci_km[s, 0], est.range_ci_km[s, 1], f.range_m / 1e3),
-                            "depth": coverage(est.depth_ci_m[s, 0], est.depth_ci_m[s, 1], f.depth_m)}}
+            "environments": len(np.unique(f.env)),
+            "coverage_90": {"range": coverage(est.range_ci_km[s, 0], est.range_ci_km[s, 1], f.range_m / 1e3, f.env),
+                            "depth": coverage(est.depth_ci_m[s, 0], est.depth_ci_m[s, 1], f.depth_m, f.env)}}
         if focalize_n:
             m["factors"][name]["focalized"] = focalized(f, s, est, found, space, focalize_n, budget or {},
                                                         lambda name=name: tick(name))
@@ -156,8 +169,9 @@ def focalized(f, s: slice, est, found, space, n: int, budget: dict, tick=lambda:
 
     def errors(r_m, z_m) -> dict:
         dr, dz = (np.asarray(r_m) - f.range_m[pick]) / 1e3, np.asarray(z_m) - f.depth_m[pick]
-        return {**mae_scores(dr, dz), "range_error_km": dr.tolist(), "depth_error_m": dz.tolist()}
-    return {"samples": pick.tolist(), "networks": errors(est.range_km[at] * 1e3, est.depth_m[at]),
+        return {**mae_scores(dr, dz, f.env[pick]), "range_error_km": dr.tolist(), "depth_error_m": dz.tolist()}
+    return {"samples": pick.tolist(), "env": f.env[pick].tolist(),
+            "networks": errors(est.range_km[at] * 1e3, est.depth_m[at]),
             "mfp": errors(found.range_m[at], found.depth_m[at]),
             "mfp_focalized": {**errors([r.range_m for r in runs], [r.depth_m for r in runs]),
                               "phi": [round(r.phi, 5) for r in runs], "evaluations": [r.evaluations for r in runs],
@@ -167,9 +181,11 @@ def focalized(f, s: slice, est, found, space, n: int, budget: dict, tick=lambda:
 FOCALIZED = ("networks", "mfp", "mfp_focalized")
 
 
-def mae_scores(range_error_km, depth_error_m) -> dict:
-    return {"range_mae_km": float(np.mean(np.abs(range_error_km))), "range_mae_km_ci95": mae_interval(range_error_km),
-            "depth_mae_m": float(np.mean(np.abs(depth_error_m))), "depth_mae_m_ci95": mae_interval(depth_error_m)}
+def mae_scores(range_error_km, depth_error_m, groups) -> dict:
+    """Range and depth MAE (Eq. 10) with their intervals over environments (groups: each sample's)."""
+    r, z = np.abs(np.asarray(range_error_km, float)), np.abs(np.asarray(depth_error_m, float))
+    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": mean_interval(r, groups=groups),
+            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": mean_interval(z, groups=groups)}
 
 
 def focalized_pooled(factors: dict) -> dict:
@@ -178,11 +194,12 @@ def focalized_pooled(factors: dict) -> dict:
     and against the networks, paired on the same samples."""
     err = {m: {k: np.concatenate([f["focalized"][m][k] for f in factors.values()])
                for k in ("range_error_km", "depth_error_m")} for m in FOCALIZED}
+    groups = [f"{name}/{e}" for name, f in factors.items() for e in f["focalized"]["env"]]  # env counts per factor
     out = {"samples": len(err["networks"]["range_error_km"]),
-           **{m: mae_scores(e["range_error_km"], e["depth_error_m"]) for m, e in err.items()}}
+           **{m: mae_scores(e["range_error_km"], e["depth_error_m"], groups) for m, e in err.items()}}
     for other in ("mfp", "networks"):
         for key, unit in (("range_error_km", "range_mae_difference_km_ci95"), ("depth_error_m", "depth_mae_difference_m_ci95")):
-            ci = paired_interval(err["mfp_focalized"][key], err[other][key])
+            ci = paired_interval(err["mfp_focalized"][key], err[other][key], groups)
             out[f"focalized_vs_{other}"] = {**out.get(f"focalized_vs_{other}", {}), unit: ci,
                                              f"{key.split('_')[0]}_winner": winner(ci, "focalized", other)}
     return out
@@ -217,17 +234,16 @@ def alone_suite(bundle, name: str, suite_dir) -> dict:
             out[fname] = {"samples": 0}
             continue
         p = probs(features(f.mag[keep], n_f))
+        env = f.env[keep]
         if spec.task == "interval":
             right = p.argmax(1) == label(spec, f.range_m[keep])
-            out[fname] = {"samples": int(keep.sum()), "step1_accuracy_percent": 100 * float(right.mean()),
-                          "step1_accuracy_ci95": wilson(int(right.sum()), len(right)),
-                          "env": f.env[keep].tolist(), "correct": right.tolist()}
+            out[fname] = {"samples": int(keep.sum()), **accuracy(right, env), "env": env.tolist(), "correct": right.tolist()}
             continue
         true, scale, key = ((f.range_m[keep], 1e-3, "range_mae_km") if spec.task == "range"
                             else (f.depth_m[keep], 1.0, "depth_mae_m"))
         err = (class_values(spec)[p.argmax(1)] - true) * scale
-        out[fname] = {"samples": int(keep.sum()), key: float(np.abs(err).mean()), f"{key}_ci95": mae_interval(err),
-                      "env": f.env[keep].tolist(), "error": err.tolist()}
+        out[fname] = {"samples": int(keep.sum()), key: float(np.abs(err).mean()),
+                      f"{key}_ci95": mean_interval(np.abs(err), groups=env), "env": env.tolist(), "error": err.tolist()}
     return out
 
 
@@ -257,7 +273,7 @@ def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
         i += len(f.mag)
         k_true, k_est = label(step1, f.range_m), label(step1, np.clip(found.range_m[s], *step1.interval_m))
         out["factors"][fname] = {"samples": len(f.mag), **method_scores(f.range_m, f.depth_m, found.range_m[s],
-                                                                          found.depth_m[s], k_true, k_est),
+                                                                          found.depth_m[s], k_true, k_est, f.env),
                                  "env": f.env.tolist(), "correct": (k_est == k_true).tolist(),
                                  "range_error": ((found.range_m[s] - f.range_m) / 1e3).tolist()}
     return out
@@ -272,7 +288,8 @@ def markdown(m: dict) -> str:
     lines = ["# The mismatch suite: the networks and exhaustive MFP on the same samples",
              "",
              f"Bundle `{m['bundle']}`; suite `{m['suite']}` (seed {m['seed']}); MFP over the {m['replica_count']:,} "
-             f"replicas of `{m['replicas']}`. Brackets: 95 % intervals (Wilson; bootstrap over samples). Winner: "
+             f"replicas of `{m['replicas']}`. Brackets: 95 % intervals over the factor's environments "
+             f"(a cluster bootstrap: the samples of one environment share its errors). Winner: "
              "lower MAE with the paired difference's interval excluding 0.",
              "",
              "| factor | samples | step-1 accuracy % networks | MFP | range MAE km networks | MFP | winner | "
@@ -294,7 +311,7 @@ def markdown(m: dict) -> str:
     foc = {name: f["focalized"] for name, f in m["factors"].items() if "focalized" in f}
     if foc:
         lines += ["Focalized MFP (bounds from the training prior alone, started from the exhaustive match) on a few "
-                  "samples of each factor, every method scored on those same samples, with bootstrap intervals (wide "
+                  "samples of each factor, every method scored on those same samples, with intervals over environments (wide "
                   "over so few: the pooled row is the one to read); Eq. 14 reached is its residual (median), seconds "
                   "are one sample's run:", "",
                   "| factor | samples | range MAE km networks | exhaustive | focalized | depth MAE m networks | "

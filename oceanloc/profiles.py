@@ -11,8 +11,10 @@ ssp-summer, a few m/s below 0 for ssp-winter.
 
 Every interval here is a cluster bootstrap over the suite's environments (infer.evaluate.mean_interval
 with groups): the 32 samples of one environment share its seabed and water column, so their errors
-are not independent draws, and an interval that treats them so (Wilson's) is too narrow. The
-sweeps' own per-sample Wilson intervals stay in profiles.json beside them.
+are not independent draws, and an interval that treats them so (Wilson's) is too narrow. Each
+headline interval is computed here from the sweep's per-sample results (`*_ci95_env`), so a sweep
+scored before infer.mismatch resampled environments, whose stored intervals are Wilson's, reads
+the same as a newer one; the stored ones stay in profiles.json beside them.
 
 Writes OUT/profiles.json (every number), OUT/profiles.md (the table) and OUT/profiles.png.
 """

@@ -80,38 +80,63 @@ def load_sweep(path) -> Sweep:
                  {name: merge(common, over or {}, deep=True) for name, over in variants.items()})
 
 
-def write_configs(sweep: Sweep, out) -> dict:
-    """variant -> its checked TrainConfig, each written to OUT/configs/<variant>.yaml."""
+def check_configs(sweep: Sweep, out) -> dict:
+    """variant -> (its checked TrainConfig, the text of OUT/configs/<variant>.yaml it names); nothing
+    is written (write_configs writes them): each text is checked from a scratch copy, so a bad
+    variant leaves no file behind."""
+    import dataclasses
+    import tempfile
+
     from train.config import load_train_config
-    cfgs = {}
-    for name, over in sweep.variants.items():
-        path = Path(out) / "configs" / f"{name}.yaml"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        text = f"# sweep {sweep.path.name}, variant {name}\n" + yaml.safe_dump(
-            {"base": str(sweep.config.resolve()), **over}, sort_keys=False)
-        if not path.is_file() or path.read_text() != text:
-            write_text(path, text)
-        try:
-            cfgs[name] = load_train_config(path)
-        except ConfigError as e:
-            raise ConfigError(f"variants.{name}.{e.field}" if e.field else f"variants.{name}", e.value, e.allowed) from None
-    return cfgs
+    checked = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        for name, over in sweep.variants.items():
+            text = f"# sweep {sweep.path.name}, variant {name}\n" + yaml.safe_dump(
+                {"base": str(sweep.config.resolve()), **over}, sort_keys=False)
+            copy = Path(scratch) / f"{name}.yaml"
+            copy.write_text(text)
+            try:
+                cfg = load_train_config(copy)
+            except ConfigError as e:
+                raise ConfigError(f"variants.{name}.{e.field}" if e.field else f"variants.{name}", e.value, e.allowed) from None
+            checked[name] = (dataclasses.replace(cfg, path=Path(out) / "configs" / f"{name}.yaml"), text)
+    return checked
+
+
+def write_configs(checked: dict) -> None:
+    """Write each checked variant's config (check_configs) where it is missing or differs."""
+    for cfg, text in checked.values():
+        if not cfg.path.is_file() or cfg.path.read_text() != text:
+            cfg.path.parent.mkdir(parents=True, exist_ok=True)
+            write_text(cfg.path, text)
 
 
 MFP_RESULT = "mfp-mismatch.json"
 
 
-def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None,
-              mismatch=None) -> list[dict]:
-    """Train and score every variant's models (those not finished already), or the variants named in
-    `only`, and with `mismatch` (a suite directory) score them and the search on it; returns the
-    table's rows."""
+@dataclass(frozen=True)
+class SweepJob:
+    """A checked sweep (prepare_sweep): what run_sweep trains and scores."""
+    sweep: Sweep
+    data: Path
+    out: Path
+    max_steps: int | None
+    mismatch: Path | None
+    suite: dict | None  # the suite's header, with mismatch
+    dataset: object  # datagen.dataset.dataset.Dataset
+    checked: dict  # variant -> (TrainConfig, the text of its config file): check_configs
+    runs: dict  # (variant, model) -> train.fit.prepare's run
+
+
+def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None,
+                  mismatch=None) -> SweepJob:
+    """Every check of a sweep, before any work (nothing is written): every variant's models, or
+    those of the variants named in `only`, and with `mismatch` the suite to score them on."""
     from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
     from train.fit import prepare
-    from train.fit_all import fit_argv
     ds = Dataset(data)
-    suite = read_suite(mismatch, "--mismatch")[0] if mismatch else None  # a bad suite is refused before any training
+    suite = read_suite(mismatch, "--mismatch")[0] if mismatch else None
     names = [m["name"] for m in ds.info["models"]]
     unknown = [m for m in sweep.models if m not in names]
     if unknown:
@@ -119,34 +144,45 @@ def run_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[
     unknown = sorted(set(only or []) - set(sweep.variants))
     if unknown:
         raise ConfigError("--variants", unknown, f"variants of {sweep.path.name}: {list(sweep.variants)}")
-    cfgs = {v: c for v, c in write_configs(sweep, out).items() if not only or v in only}
-    runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps) for v, cfg in cfgs.items() for m in sweep.models}
+    checked = {v: c for v, c in check_configs(sweep, out).items() if not only or v in only}
+    runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps)
+            for v, (cfg, _) in checked.items() for m in sweep.models}
+    return SweepJob(sweep, Path(data), Path(out), max_steps, Path(mismatch) if mismatch else None, suite, ds,
+                    checked, runs)
+
+
+def run_sweep(job: SweepJob) -> list[dict]:
+    """Train and score every model of a prepared sweep (those not finished already), and with a suite
+    score them and the search on it; returns the table's rows."""
+    from train.fit_all import fit_argv
+    data, out, suite, runs = job.data, job.out, job.suite, job.runs
+    write_configs(job.checked)  # every check passed: the first thing written
     rows = []
     for i, ((variant, model), run) in enumerate(runs.items()):
-        result = Path(out) / variant / model / RESULT
+        result = out / variant / model / RESULT
         if result.is_file():
             print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: finished, kept", file=sys.stderr, flush=True)
         else:
             print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: {run['steps']} steps", file=sys.stderr, flush=True)
             t0 = time.perf_counter()
-            r = subprocess.run(fit_argv(cfgs[variant], model, data, Path(out) / variant, None, max_steps))
+            r = subprocess.run(fit_argv(job.checked[variant][0], model, data, out / variant, None, job.max_steps))
             if r.returncode:
                 print(f"sweep: {variant} {model} failed (exit {r.returncode}); rerun to resume it", file=sys.stderr)
                 raise SystemExit(r.returncode)
-            write_json(result, score(run, Path(out) / variant, model, ds, time.perf_counter() - t0))
+            write_json(result, score(run, out / variant, model, job.dataset, time.perf_counter() - t0))
         row = json.loads(result.read_text())
         if suite is not None and row.get("mismatch", {}).get("suite") != suite_id(suite):
             from infer.mismatch import alone_suite
-            row["mismatch"] = {"suite": suite_id(suite), "factors": alone_suite(Path(out) / variant, model, mismatch)}
+            row["mismatch"] = {"suite": suite_id(suite), "factors": alone_suite(out / variant, model, job.mismatch)}
             write_json(result, row)
         rows.append({"variant": variant, **row})
     if suite is not None:
         from datagen.dataset.manifest import dataset_id
-        mfp, key = Path(out) / MFP_RESULT, {"suite": suite_id(suite), "dataset": dataset_id(data)}
+        mfp, key = out / MFP_RESULT, {"suite": suite_id(suite), "dataset": dataset_id(data)}
         # kept only for the same suite and the same replicas: a rerun on other data searches again
         if not mfp.is_file() or {k: json.loads(mfp.read_text()).get(k) for k in key} != key:
             from infer.mismatch import mfp_suite
-            write_json(mfp, {**key, "data": str(data), **mfp_suite(data, mismatch)})
+            write_json(mfp, {**key, "data": str(data), **mfp_suite(data, job.mismatch)})
     write_table(rows, out)
     return rows
 

@@ -186,6 +186,18 @@ def test_the_suite_scores_both_methods_on_the_same_samples(suite, tiny_bundle, t
         assert lo <= f["networks"]["range_mae_km"] - f["mfp"]["range_mae_km"] + 1e-9 and \
             f["networks"]["range_mae_km"] - f["mfp"]["range_mae_km"] <= hi + 1e-9
         assert 0 <= f["coverage_90"]["range"]["percent"] <= 100 and f["coverage_90"]["range"]["mean_width"] > 0
+    # every interval resamples the factor's environments (their samples share errors), not the samples
+    from datagen.dataset.suite import read_suite
+    from datagen.problem.labels import label
+    from infer.cascade import Localizer
+    from infer.evaluate import mean_interval
+    f = read_suite(suite)[1]["seabed"]
+    loc = Localizer(tiny_bundle)
+    right = loc.localize(f.mag).interval == label(loc.step1, f.range_m)
+    s = m["factors"]["seabed"]
+    assert s["environments"] == len(set(f.env.tolist())) < s["samples"]
+    assert s["networks"]["step1_accuracy_percent"] == pytest.approx(100 * right.mean())
+    assert s["networks"]["step1_accuracy_ci95"] == pytest.approx(mean_interval(100 * right, groups=f.env))
     table = (out / "mismatch.md").read_text()
     assert all(f"| {name} | 64 |" in table for name in FEW)
     assert (out / "mismatch.png").stat().st_size > 20_000
@@ -235,11 +247,15 @@ def test_focalization_runs_on_the_same_samples_as_the_other_methods(suite, tiny_
 def test_winner_needs_an_interval_that_excludes_zero():
     from infer.mismatch import paired_interval, winner
     rng = np.random.default_rng(0)
-    base = rng.normal(0, 1, 500)
-    assert winner(paired_interval(base * 0.5, base)) == "networks"
-    assert winner(paired_interval(base, base * 0.5)) == "mfp"
-    assert winner(paired_interval(base, -base)) == "tie"  # the same absolute errors
-    assert winner(paired_interval(base * 0.5, base), "focalized", "networks") == "focalized"
+    base, env = rng.normal(0, 1, 500), np.arange(500) // 10  # 50 environments of 10 samples
+    assert winner(paired_interval(base * 0.5, base, env)) == "networks"
+    assert winner(paired_interval(base, base * 0.5, env)) == "mfp"
+    assert winner(paired_interval(base, -base, env)) == "tie"  # the same absolute errors
+    assert winner(paired_interval(base * 0.5, base, env), "focalized", "networks") == "focalized"
+    # a gain that one environment carries alone is no win once environments, not samples, are resampled
+    worse = base + np.where(env == 0, 10.0, 0.0)  # the second method 10 worse on environment 0's samples only
+    assert winner(paired_interval(base, worse, np.arange(500))) == "networks"  # samples resampled: a win
+    assert winner(paired_interval(base, worse, env)) == "tie"
 
 
 def test_temperatures_fit_on_a_calibration_suite_and_a_stored_one_changes_the_intervals(suite, tiny_bundle, tmp_path):

@@ -40,6 +40,10 @@ def test_a_sweep_trains_each_variant_and_scores_it(tiny_dataset, tmp_path):
     assert written["loss"] == {"label_smoothing": 0.2} and written["optimizer"] == {"lr": 1.0e-2}
     assert written["validation"] == {"every_n_steps": 2}  # common, merged into each variant
     assert "| smooth | ResNet50-2-2-R | 4 |" in (out / "sweep.md").read_text()
+    # the screen holds the sweep's own lines; its log holds the fits' third-party ones too
+    from oceanloc.console import is_noise
+    assert not [line for line in (r.stdout + r.stderr).splitlines() if is_noise(line)]
+    assert f"is in {out / 'sweep.log'}" in r.stderr and "GPU available: False" in (out / "sweep.log").read_text()
     # what is done is kept: the mismatch test below reruns a finished sweep
 
 
@@ -134,7 +138,7 @@ def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tmp_path, var
                  "--out", str(out), *extra])
     lines = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}:"), lines
-    assert not any(out.glob("*/*/best.ckpt"))
+    assert not out.exists()  # refused before anything is written, its configs included
 
 
 def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
@@ -173,6 +177,7 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.yaml")))
 def test_every_shipped_sweep_loads_and_its_variants_check(name, tmp_path):
-    from oceanloc.sweep import load_sweep, write_configs
+    from oceanloc.sweep import check_configs, load_sweep
     sweep = load_sweep(name)
-    assert set(write_configs(sweep, tmp_path)) == set(sweep.variants)  # each variant's config, checked
+    assert set(check_configs(sweep, tmp_path)) == set(sweep.variants)  # each variant's config, checked
+    assert not any(tmp_path.iterdir())  # checking writes nothing

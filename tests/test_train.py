@@ -324,8 +324,10 @@ def test_ray_train_fits_on_two_workers_and_restarts_a_killed_one_from_its_checkp
                             str(data), "--out", str(out), "--workers", "2", "--cpus-per-worker", "1", "--max-steps",
                             str(steps), "--audit", str(audit)], cwd=ROOT, env=ray_env(tmp_path / "home"), stdout=log,
                            stderr=log)
+    # One budget for the whole job, as for the output-lock test: Ray Train's start alone took 3.5 min on
+    # a slow, loaded machine, so a separate wait for the first checkpoint failed runs that were only slow.
+    deadline = time.monotonic() + 840
     try:  # a failed wait must not leave the job and its Ray running past the test
-        deadline = time.monotonic() + 240
         while not (out / model / "last.ckpt").exists():
             assert job.poll() is None and time.monotonic() < deadline, (tmp_path / "ray-fit.log").read_text()[-3000:]
             time.sleep(0.1)
@@ -333,7 +335,7 @@ def test_ray_train_fits_on_two_workers_and_restarts_a_killed_one_from_its_checkp
                    if b"RayTrainWorker" in p.read_bytes()]  # Ray titles its actor processes ray::<class>.<method>
         assert workers, "no Ray Train worker process found"
         os.kill(workers[0], signal.SIGKILL)
-        assert job.wait(timeout=600) == 0, (tmp_path / "ray-fit.log").read_text()[-4000:]
+        assert job.wait(timeout=max(1.0, deadline - time.monotonic())) == 0, (tmp_path / "ray-fit.log").read_text()[-4000:]
     finally:
         if job.poll() is None:
             job.send_signal(signal.SIGINT)  # the driver shuts its Ray down

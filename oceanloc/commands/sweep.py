@@ -1,8 +1,12 @@
-"""`python -m oceanloc sweep`: a recipe sweep (oceanloc.sweep) over a verified dataset."""
+"""`python -m oceanloc sweep`: a recipe sweep (oceanloc.sweep) over a verified dataset.
+
+As the main job's screen does (oceanloc.console), the sweep's shows its own progress and table and
+keeps known third-party noise (Lightning's banners, tips and notes of every fit) off it; all of it
+is in OUT/sweep.log.
+"""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 
 def add_arguments(p):
@@ -15,9 +19,17 @@ def add_arguments(p):
     p.add_argument("--max-steps", type=int, default=None, help="cap every variant's steps (default: its schedule's)")
 
 
+LOG = "sweep.log"
+
+
 def run(args) -> int:
-    from oceanloc.sweep import load_sweep, run_sweep
-    run_sweep(load_sweep(args.sweep), args.data, args.out, args.max_steps, args.variants, args.mismatch)
-    print((Path(args.out) / "sweep.md").read_text(), end="")
-    print(f"sweep: {args.out}/sweep.csv, {args.out}/sweep.md", file=sys.stderr)
+    from oceanloc.console import Console
+    from oceanloc.sweep import load_sweep, prepare_sweep, run_sweep
+    job = prepare_sweep(load_sweep(args.sweep), args.data, args.out, args.max_steps, args.variants, args.mismatch)
+    job.out.mkdir(parents=True, exist_ok=True)
+    with Console(job.out / LOG, header=" ".join(["python -m oceanloc", *sys.argv[1:]])) as console:
+        run_sweep(job)
+    print((job.out / "sweep.md").read_text(), end="")
+    print(f"sweep: {args.out}/sweep.csv, {args.out}/sweep.md; the full output, {console.hidden} third-party lines "
+          f"included, is in {job.out / LOG}", file=sys.stderr)
     return 0
