@@ -26,9 +26,18 @@ $(PYTHON):
 
 # A stamp per extra, remade when the lock or pyproject.toml change.
 # pip's own output (its notes on the machine's package indexes, say) goes to $(VENV)/pip.log, and to the
-# screen only when the install fails. --no-compile: pip would byte-compile every installed module (all of
-# torch and ray), about 40 s here; Python compiles the few hundred the project imports on first use.
-PIP := $(PYTHON) -m pip install -q --no-compile -c $(LOCK)
+# screen only when the install fails. Byte-compiling every installed module (all of torch and ray) at
+# install costs about 40 s on a fast machine; where Python may write its own .pyc files it compiles the
+# few hundred the project imports on first use, so pip skips it (--no-compile). Where it may not
+# (PYTHONDONTWRITEBYTECODE set, as on CI's machine), every process would compile torch and lightning from
+# source again (import lightning: 36 s against 18 s with pip's .pyc files, measured side by side on a
+# loaded 2-core EPYC), so pip compiles them once.
+ifdef PYTHONDONTWRITEBYTECODE
+COMPILE := --compile
+else
+COMPILE := --no-compile
+endif
+PIP := $(PYTHON) -m pip install -q $(COMPILE) -c $(LOCK)
 $(VENV)/.oceanloc-run: $(LOCK) pyproject.toml | $(PYTHON)
 	@echo "installing the locked packages into $(VENV) (pip's output: $(VENV)/pip.log)"
 	@$(PIP) -e . > $(VENV)/pip.log 2>&1 || { cat $(VENV)/pip.log; exit 1; }
