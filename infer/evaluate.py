@@ -58,11 +58,19 @@ def wilson(k: int, n: int, level: float = CONFIDENCE) -> list[float]:
     return [100 * float(ci.low), 100 * float(ci.high)]
 
 
+#: below this many groups the cluster bootstrap's resamples are too few to be told apart (2 groups give
+#: 3 distinct means) and its percentile interval far too narrow: mean_interval uses Student's t instead
+FEW_GROUPS = 10
+
+
 def mean_interval(values, level: float = CONFIDENCE, seed: int = 0, groups=None) -> list[float]:
     """Percentile-bootstrap interval of the mean of values: samples resampled with replacement, or,
     given `groups` (a label per value, such as the environment a suite sample came from), whole groups
     resampled (the cluster bootstrap), since samples that share an environment share their errors and
-    are not independent draws. One sample per group gives the plain bootstrap's interval exactly."""
+    are not independent draws. One sample per group gives the plain bootstrap's interval exactly.
+    With fewer than FEW_GROUPS groups, the interval is Student's t with one degree of freedom fewer
+    than the groups, about the cluster-robust standard error of the mean (the group means' spread);
+    one group alone says nothing of another: (-inf, inf)."""
     v = np.asarray(values, float)
     rng = np.random.default_rng(seed)
     if groups is None:
@@ -70,9 +78,23 @@ def mean_interval(values, level: float = CONFIDENCE, seed: int = 0, groups=None)
     else:
         _, g = np.unique(np.asarray(groups), return_inverse=True)
         sums, counts = np.bincount(g, weights=v), np.bincount(g).astype(float)
+        if len(sums) < FEW_GROUPS:
+            return t_interval(v.mean(), sums - counts * v.mean(), counts.sum(), level)
         pick = rng.integers(0, len(sums), (BOOTSTRAP, len(sums)))
         means = sums[pick].sum(1) / counts[pick].sum(1)
     return [float(np.quantile(means, (1 - level) / 2)), float(np.quantile(means, (1 + level) / 2))]
+
+
+def t_interval(mean: float, residuals, n: float, level: float) -> list[float]:
+    """Student's t interval of a mean from its groups' summed residuals (sum of value - mean per
+    group, n values in all): the cluster-robust variance with the G / (G - 1) correction, G - 1
+    degrees of freedom."""
+    from scipy.stats import t
+    k = len(residuals)
+    if k < 2:
+        return [-float("inf"), float("inf")]
+    half = t.ppf((1 + level) / 2, k - 1) * np.sqrt(k / (k - 1) * np.sum(np.square(residuals))) / n
+    return [float(mean - half), float(mean + half)]
 
 
 def mae_interval(errors, level: float = CONFIDENCE) -> list[float]:

@@ -15,6 +15,8 @@ class-centre interval cannot pass by sitting on the grid.
 Every interval is a cluster bootstrap over the factor's environments (infer.evaluate.mean_interval
 with groups): the samples of one environment share its seabed and water column, so their errors are
 not independent draws, and intervals over samples (Wilson's, the plain bootstrap) are too narrow.
+With fewer than 10 environments a factor (the tiny job's suite draws 2) the interval is Student's t
+over the environment means, wide as it should be, cut to 0-100 % and to MAEs >= 0.
 
 With --focalize N, focalized MFP (infer.mfp.focalize: bounds from the training prior alone, started
 from each sample's exhaustive match) runs on N samples spread over each factor, and all three methods
@@ -53,10 +55,16 @@ def winner(interval: list[float], first: str = "networks", second: str = "mfp") 
     return first if interval[1] < 0 else second if interval[0] > 0 else "tie"
 
 
+def within(ci: list[float], lo: float, hi: float = float("inf")) -> list[float]:
+    """An interval cut to what its quantity can be (a percentage, an MAE): the t interval of a few
+    environments (infer.evaluate.FEW_GROUPS) is symmetric and reaches past them."""
+    return [float(np.clip(ci[0], lo, hi)), float(np.clip(ci[1], lo, hi))]
+
+
 def share(hit, groups) -> tuple[float, list[float]]:
     """The percentage of samples where hit holds, and its interval over environments."""
     hit = 100 * np.asarray(hit, float)
-    return float(hit.mean()), mean_interval(hit, groups=groups)
+    return float(hit.mean()), within(mean_interval(hit, groups=groups), 0, 100)
 
 
 def accuracy(right, groups) -> dict:
@@ -184,8 +192,8 @@ FOCALIZED = ("networks", "mfp", "mfp_focalized")
 def mae_scores(range_error_km, depth_error_m, groups) -> dict:
     """Range and depth MAE (Eq. 10) with their intervals over environments (groups: each sample's)."""
     r, z = np.abs(np.asarray(range_error_km, float)), np.abs(np.asarray(depth_error_m, float))
-    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": mean_interval(r, groups=groups),
-            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": mean_interval(z, groups=groups)}
+    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": within(mean_interval(r, groups=groups), 0),
+            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": within(mean_interval(z, groups=groups), 0)}
 
 
 def focalized_pooled(factors: dict) -> dict:
@@ -243,7 +251,8 @@ def alone_suite(bundle, name: str, suite_dir) -> dict:
                             else (f.depth_m[keep], 1.0, "depth_mae_m"))
         err = (class_values(spec)[p.argmax(1)] - true) * scale
         out[fname] = {"samples": int(keep.sum()), key: float(np.abs(err).mean()),
-                      f"{key}_ci95": mean_interval(np.abs(err), groups=env), "env": env.tolist(), "error": err.tolist()}
+                      f"{key}_ci95": within(mean_interval(np.abs(err), groups=env), 0), "env": env.tolist(),
+                      "error": err.tolist()}
     return out
 
 

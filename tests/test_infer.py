@@ -260,3 +260,26 @@ def test_the_cluster_bootstrap_covers_where_the_plain_one_does_not():
     assert 88 <= clustered <= 99 and plain < 40
     v = rng.normal(0, 1, 50)
     assert mean_interval(v, groups=np.arange(50)) == mean_interval(v)
+
+
+def test_few_groups_get_students_t_and_cover():
+    """Two environments of 32 samples, as the tiny job's suite draws: a percentile bootstrap over 2
+    groups has 3 distinct means and covers the true mean 0 about half the time; the t interval over
+    the two environment means (1 degree of freedom) covers it about 95 times in 100. Equal groups
+    give the textbook t interval of the group means; one group gives no interval."""
+    import numpy as np
+    from scipy.stats import t
+
+    from infer.evaluate import FEW_GROUPS, mean_interval
+    rng = np.random.default_rng(11)
+    env = np.repeat(np.arange(2), 32)
+    draws = [rng.normal(0, 1, 2)[env] + rng.normal(0, 0.1, env.size) for _ in range(200)]
+    covered = sum(lo <= 0 <= hi for lo, hi in (mean_interval(v, groups=env) for v in draws))
+    assert 180 <= covered <= 200
+    env = np.repeat(np.arange(5), 4)
+    v = rng.normal(0, 1, env.size)
+    m = v.reshape(5, 4).mean(1)
+    half = t.ppf(0.975, 4) * m.std(ddof=1) / np.sqrt(5)
+    assert mean_interval(v, groups=env) == pytest.approx([m.mean() - half, m.mean() + half])
+    assert mean_interval(v, groups=np.zeros(env.size)) == [-np.inf, np.inf]
+    assert len(set(env)) < FEW_GROUPS

@@ -197,7 +197,8 @@ def test_the_suite_scores_both_methods_on_the_same_samples(suite, tiny_bundle, t
     s = m["factors"]["seabed"]
     assert s["environments"] == len(set(f.env.tolist())) < s["samples"]
     assert s["networks"]["step1_accuracy_percent"] == pytest.approx(100 * right.mean())
-    assert s["networks"]["step1_accuracy_ci95"] == pytest.approx(mean_interval(100 * right, groups=f.env))
+    lo, hi = mean_interval(100 * right, groups=f.env)  # Student's t over this factor's 2 environments, cut to 0-100
+    assert s["networks"]["step1_accuracy_ci95"] == pytest.approx([max(lo, 0), min(hi, 100)])
     table = (out / "mismatch.md").read_text()
     assert all(f"| {name} | 64 |" in table for name in FEW)
     assert (out / "mismatch.png").stat().st_size > 20_000
