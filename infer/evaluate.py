@@ -69,8 +69,8 @@ def mean_interval(values, level: float = CONFIDENCE, seed: int = 0, groups=None)
     resampled (the cluster bootstrap), since samples that share an environment share their errors and
     are not independent draws. One sample per group gives the plain bootstrap's interval exactly.
     With fewer than FEW_GROUPS groups, the interval is Student's t with one degree of freedom fewer
-    than the groups, about the cluster-robust standard error of the mean (the group means' spread);
-    one group alone says nothing of another: (-inf, inf)."""
+    than the groups, on the cluster-robust standard error of the mean (t_interval); one group alone
+    says nothing of another: (-inf, inf)."""
     v = np.asarray(values, float)
     rng = np.random.default_rng(seed)
     if groups is None:
