@@ -67,6 +67,11 @@ def share(hit, groups) -> tuple[float, list[float]]:
     return float(hit.mean()), within(mean_interval(hit, groups=groups), 0, 100)
 
 
+def mae_interval(error, groups) -> list[float]:
+    """The interval of an MAE (Eq. 10) over environments (groups: each sample's), cut at 0."""
+    return within(mean_interval(np.abs(np.asarray(error, float)), groups=groups), 0)
+
+
 def accuracy(right, groups) -> dict:
     """Step-1 accuracy (Eq. 9) of per-sample hits, with its interval over environments."""
     percent, ci = share(right, groups)
@@ -192,8 +197,8 @@ FOCALIZED = ("networks", "mfp", "mfp_focalized")
 def mae_scores(range_error_km, depth_error_m, groups) -> dict:
     """Range and depth MAE (Eq. 10) with their intervals over environments (groups: each sample's)."""
     r, z = np.abs(np.asarray(range_error_km, float)), np.abs(np.asarray(depth_error_m, float))
-    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": within(mean_interval(r, groups=groups), 0),
-            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": within(mean_interval(z, groups=groups), 0)}
+    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": mae_interval(r, groups),
+            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": mae_interval(z, groups)}
 
 
 def focalized_pooled(factors: dict) -> dict:
@@ -251,7 +256,7 @@ def alone_suite(bundle, name: str, suite_dir) -> dict:
                             else (f.depth_m[keep], 1.0, "depth_mae_m"))
         err = (class_values(spec)[p.argmax(1)] - true) * scale
         out[fname] = {"samples": int(keep.sum()), key: float(np.abs(err).mean()),
-                      f"{key}_ci95": within(mean_interval(np.abs(err), groups=env), 0), "env": env.tolist(),
+                      f"{key}_ci95": mae_interval(err, env), "env": env.tolist(),
                       "error": err.tolist()}
     return out
 

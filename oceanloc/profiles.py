@@ -90,19 +90,19 @@ def paired(results: dict, factors) -> dict:
 def clustered(scores: dict) -> dict:
     """A table cell's headline interval again, environments resampled: step-1 accuracy from its
     per-sample `correct`, a range or depth model's MAE from its `error` (keys ending `_ci95_env`)."""
-    from infer.evaluate import mean_interval
+    from infer.mismatch import mae_interval, share
     out = {}
     if "correct" in scores:
-        out["step1_accuracy_ci95_env"] = mean_interval(100 * np.asarray(scores["correct"], float), groups=scores["env"])
+        out["step1_accuracy_ci95_env"] = share(scores["correct"], scores["env"])[1]
     for key in ("range_mae_km", "depth_mae_m"):
         if key in scores and "error" in scores:
-            out[f"{key}_ci95_env"] = mean_interval(np.abs(np.asarray(scores["error"], float)), groups=scores["env"])
+            out[f"{key}_ci95_env"] = mae_interval(scores["error"], scores["env"])
     return out
 
 
 def binned(correct, strength, groups) -> list[dict]:
     """Step-1 accuracy per bin of thermocline strength, its interval over the bin's environments."""
-    from infer.evaluate import mean_interval
+    from infer.mismatch import accuracy
     correct, groups = np.asarray(correct, float), np.asarray(groups)
     rows = []
     for lo, hi in zip(STRENGTH_BINS[:-1], STRENGTH_BINS[1:]):
@@ -110,8 +110,7 @@ def binned(correct, strength, groups) -> list[dict]:
         if k.sum():
             rows.append({"strength_m_s": [float(lo), float(hi)], "mean_strength_m_s": float(strength[k].mean()),
                          "samples": int(k.sum()), "environments": len(set(groups[k])),
-                         "step1_accuracy_percent": 100 * float(correct[k].mean()),
-                         "step1_accuracy_ci95": mean_interval(100 * correct[k], groups=groups[k])})
+                         **accuracy(correct[k], groups[k])})
     return rows
 
 

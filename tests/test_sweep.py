@@ -102,8 +102,8 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     assert m["searches"] == {"iso": "iso", "again": "iso"} and "again's search is iso's" in (tmp_path / "p" / "profiles.md").read_text()
     from infer.evaluate import mean_interval  # its intervals resample the suite's environments, not samples
     summer = step1["ssp-summer"]
-    assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_ci95_env"] == \
-        mean_interval(100 * np.asarray(summer["correct"], float), groups=summer["env"])
+    lo, hi = mean_interval(100 * np.asarray(summer["correct"], float), groups=summer["env"])
+    assert m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_ci95_env"] == [max(lo, 0), min(hi, 100)]
     lo, hi = m["table"]["ssp-summer"]["iso networks"]["step1_accuracy_ci95_env"]
     assert f"| {summer['step1_accuracy_percent']:.1f} ({lo:.1f}-{hi:.1f}) |" in (tmp_path / "p" / "profiles.md").read_text()
     bins = m["strength"]["iso networks"]
