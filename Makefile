@@ -68,6 +68,7 @@ bench: install-test
 	$(PYTHON) bench/replicas.py
 	$(PYTHON) bench/generate.py
 	$(PYTHON) bench/train.py
+	$(PYTHON) bench/train_all.py
 	$(PYTHON) bench/infer.py
 
 # Resolve pyproject.toml's ranges afresh in a throwaway venv and write every installed version.

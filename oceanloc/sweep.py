@@ -11,9 +11,9 @@ A sweep file (configs/sweeps/*.yaml) is data:
       lr-4e-3: {optimizer: {lr: 4.0e-3}}
 
 Each variant's config is written to OUT/configs/<variant>.yaml (`base:` the training config) and
-checked, all of them before the first model trains; each model is fitted in a process of its own
-(`python -m train fit`, as `train all` does) into OUT/<variant>/, its wall time measured around that
-process, then scored: best val_loss and its step, the last validation's accuracy and MAE (the
+checked, all of them before the first model trains; each model is fitted as `train all` fits it
+(train.fit_all.fit_one: here on one rank, else in a process of its own) into OUT/<variant>/, its
+wall time measured around that fit, then scored: best val_loss and its step, the last validation's accuracy and MAE (the
 validation environment, what a recipe is chosen on), and infer.evaluate.model_tests on cases 1-4
 (what is reported, not chosen on). A finished variant's OUT/<variant>/<model>/sweep.json is kept and
 not retrained. Writes OUT/sweep.csv and OUT/sweep.md.
@@ -31,7 +31,6 @@ import csv
 import io
 import json
 import re
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -154,7 +153,7 @@ def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: l
 def run_sweep(job: SweepJob) -> list[dict]:
     """Train and score every model of a prepared sweep (those not finished already), and with a suite
     score them and the search on it; returns the table's rows."""
-    from train.fit_all import fit_argv
+    from train.fit_all import fit_one, ranks_of, where
     data, out, suite, runs = job.data, job.out, job.suite, job.runs
     write_configs(job.checked)  # every check passed: the first thing written
     rows = []
@@ -163,12 +162,13 @@ def run_sweep(job: SweepJob) -> list[dict]:
         if result.is_file():
             print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: finished, kept", file=sys.stderr, flush=True)
         else:
-            print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: {run['steps']} steps", file=sys.stderr, flush=True)
+            print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: {run['steps']} steps, {where(ranks_of(run))}",
+                  file=sys.stderr, flush=True)
             t0 = time.perf_counter()
-            r = subprocess.run(fit_argv(job.checked[variant][0], model, data, out / variant, None, job.max_steps))
-            if r.returncode:
-                print(f"sweep: {variant} {model} failed (exit {r.returncode}); rerun to resume it", file=sys.stderr)
-                raise SystemExit(r.returncode)
+            code = fit_one(job.checked[variant][0], model, data, out / variant, None, job.max_steps, ranks=ranks_of(run))
+            if code:
+                print(f"sweep: {variant} {model} failed (exit {code}); rerun to resume it", file=sys.stderr)
+                raise SystemExit(code)
             write_json(result, score(run, out / variant, model, job.dataset, time.perf_counter() - t0))
         row = json.loads(result.read_text())
         if suite is not None and row.get("mismatch", {}).get("suite") != suite_id(suite):

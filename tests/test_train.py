@@ -149,8 +149,17 @@ def test_all_trains_what_is_missing_and_skips_what_is_finished(tiny_dataset, tmp
     assert all(m["batch_size"] == 512 and abs(m["peak_lr"] - lr) < 1e-12 for m in models.values())
     assert r.stderr.count("5 steps of 512 at peak lr 0.00346 (grown from 384, lr by the sqrt rule)") == 2
     assert (tmp_path / "runs" / "learning_curves.png").stat().st_size > 20_000  # Fig. 6 of every model, one figure
+    assert r.stderr.count(", in this process") == 2  # one process each: no Python started again per model
     r = train(*args)
     assert r.returncode == 0 and r.stderr.count("finished, skipped") == 2 and "model 1/" not in r.stderr
+    # two ranks: the model's own process, whose launcher starts them; its exit status is the command's
+    two = ["all", "--config", cfg, "--data", data, "--out", tmp_path / "two", "--max-steps", 2, "--models",
+           "ResNet50-2-4-D", "--trainer.devices", 2, "--trainer.accelerator", "cpu"]
+    r = train(*two)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "ResNet50-2-4-D, 2 ranks, launched by python -m train fit" in r.stderr
+    assert "Starting with 2 processes" in r.stdout + r.stderr
+    assert json.loads((tmp_path / "two" / "models.json").read_text())["models"]["ResNet50-2-4-D"]["steps"] == 2
 
 
 def test_summary_lists_the_nine_models_and_the_papers_schedule():

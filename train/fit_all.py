@@ -1,13 +1,17 @@
-"""The nine models of a dataset, in Table 3's order (`python -m train all`): each fitted in a process of
-its own, `python -m train fit`, so that Lightning, SLURM or torchrun launch its ranks afresh; a model
-whose bundle entry matches this config and dataset is skipped. Every model's inputs are checked
-before the first one starts."""
+"""The nine models of a dataset, in Table 3's order (`python -m train all`). A model trained by more than
+one process is fitted in a process of its own, `python -m train fit`, so that Lightning, SLURM or
+torchrun launch its ranks afresh (Lightning's launcher starts each rank by running the command line
+again); a model of one process (one device, one node: the CPU runs) is fitted here, which spares
+each model the start of a Python that imports torch and Lightning again (9 s a model on a 2-core
+EPYC, against 2 s of a tiny model's training: bench/train_all.py). A model whose bundle entry
+matches this config and dataset is skipped. Every model's inputs are checked before the first one
+starts."""
 from __future__ import annotations
 
 import subprocess
 import sys
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, ShardError
 from train.config import TrainConfig
 
 
@@ -34,9 +38,10 @@ def fit_all(cfg: TrainConfig, data, out, models: list[str] | None = None, traine
     unknown = [n for n in models or [] if n not in names]
     if unknown:
         raise ConfigError("--models", unknown, f"names of this dataset's models: {names}")
-    todo = []
+    todo, ranks = [], {}
     for name in models or names:
         run = prepare(cfg, name, data, out, trainer, max_steps)
+        ranks[name] = ranks_of(run)
         entry = read_bundle(out).get(name)
         done = entry and entry["config_hash"] == run["identity"]["config_hash"] and \
             entry["dataset_id"] == run["identity"]["dataset_id"] and entry["steps"] >= run["steps"]
@@ -45,11 +50,11 @@ def fit_all(cfg: TrainConfig, data, out, models: list[str] | None = None, traine
         if not done:
             todo.append(name)
     for i, name in enumerate(todo):
-        print(f"all: model {i + 1}/{len(todo)}: {name}", file=sys.stderr, flush=True)
-        r = subprocess.run(fit_argv(cfg, name, data, out, trainer, max_steps, audit))
-        if r.returncode:
-            print(f"all: {name} failed (exit {r.returncode}); rerun the same command to resume it", file=sys.stderr)
-            return r.returncode
+        print(f"all: model {i + 1}/{len(todo)}: {name}, {where(ranks[name])}", file=sys.stderr, flush=True)
+        code = fit_one(cfg, name, data, out, trainer, max_steps, audit, ranks[name])
+        if code:
+            print(f"all: {name} failed (exit {code}); rerun the same command to resume it", file=sys.stderr)
+            return code
     from train.plots import plot_learning_curves
     bundle = read_bundle(out)
     # an entry written before the growing batch trained at the config's batch_size
@@ -57,3 +62,45 @@ def fit_all(cfg: TrainConfig, data, out, models: list[str] | None = None, traine
     figure = plot_learning_curves(out, done) if done else None
     print(f"all: {len(models or names)} models in {out}/models.json; learning curves: {figure}", file=sys.stderr)
     return 0
+
+
+def ranks_of(run: dict) -> int:
+    """The processes a prepared run (train.fit.prepare) trains on."""
+    return run["trainer"]["devices"] * run["trainer"]["num_nodes"]
+
+
+def where(ranks: int) -> str:
+    """Where a model of this many ranks is fitted, for the progress line."""
+    return "in this process" if ranks == 1 else f"{ranks} ranks, launched by python -m train fit"
+
+
+def fit_one(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None, max_steps: int | None = None,
+            audit: str | None = None, ranks: int = 1) -> int:
+    """One model's fit, here if it has one rank, else in a process of its own; its exit status."""
+    if ranks > 1:
+        return subprocess.run(fit_argv(cfg, model, data, out, trainer, max_steps, audit)).returncode
+    return fit_here(cfg, model, data, out, trainer, max_steps, audit)
+
+
+def fit_here(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None, max_steps: int | None = None,
+             audit: str | None = None) -> int:
+    """One model's fit in this process, as `python -m train fit` would run it (prepared again now, as
+    that process would prepare it after the models before it), and its exit status as that command's
+    (its traceback and 1 if it fails in training)."""
+    import gc
+    import traceback
+
+    from datagen.common.cli import exit_status
+    from train.fit import fit, prepare
+
+    def one():
+        try:
+            fit(prepare(cfg, model, data, out, trainer, max_steps), f"{audit}/{model}" if audit else None)
+        except (ConfigError, ShardError):
+            raise
+        except Exception:
+            traceback.print_exc()
+            return 1
+        finally:
+            gc.collect()  # the model, its loaders and the Trainer, before the next model's
+    return exit_status(one)

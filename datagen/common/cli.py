@@ -44,8 +44,13 @@ def run_commands(prog: str, description: str, commands: dict, argv=None) -> int:
         module.add_arguments(p)
     args = parser.parse_args(argv)
     secure()  # before any command imports ray
+    return exit_status(lambda: args._module.run(args))
+
+
+def exit_status(call) -> int:
+    """call()'s exit status as a command's: its own, or bad input in one line and 2, bad data 1."""
     try:
-        return int(args._module.run(args) or 0)
+        return int(call() or 0)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
