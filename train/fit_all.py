@@ -90,7 +90,7 @@ def fit_here(cfg: TrainConfig, model: str, data, out, trainer: dict | None = Non
     import gc
     import traceback
 
-    from datagen.common.cli import exit_status
+    from datagen.common.errors import exit_status
     from train.fit import fit, prepare
 
     def one():

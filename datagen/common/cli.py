@@ -5,9 +5,8 @@ ones inside `run`), so `--help` stays fast."""
 from __future__ import annotations
 
 import argparse
-import sys
 
-from datagen.common.errors import ConfigError, ShardError
+from datagen.common.errors import ConfigError, exit_status
 from datagen.common.ray_session import secure
 
 #: the model band of the paper (Hz): frequencies outside it are refused unless --band widens it
@@ -45,15 +44,3 @@ def run_commands(prog: str, description: str, commands: dict, argv=None) -> int:
     args = parser.parse_args(argv)
     secure()  # before any command imports ray
     return exit_status(lambda: args._module.run(args))
-
-
-def exit_status(call) -> int:
-    """call()'s exit status as a command's: its own, or bad input in one line and 2, bad data 1."""
-    try:
-        return int(call() or 0)
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except ShardError as e:
-        print(f"error: bad shard: {e}", file=sys.stderr)
-        return 1

@@ -1,6 +1,7 @@
 """Error types of bad input (ConfigError) and bad data (ShardError), so the CLI can print one line
 and exit non-zero."""
 import math
+import sys
 from collections.abc import Mapping
 
 
@@ -20,6 +21,19 @@ class ShardError(ValueError):
         where = [f"record {key}"] * bool(key) + [f"member {member}"] * bool(member)
         self.detail = ": ".join([*where, problem])  # the message without the shard
         super().__init__(f"{shard}: {self.detail}")
+
+
+def exit_status(call) -> int:
+    """call()'s exit status as a command's: its own, or bad input in one line and 2, bad data 1
+    (every CLI's commands, and the fits train all runs in its own process)."""
+    try:
+        return int(call() or 0)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ShardError as e:
+        print(f"error: bad shard: {e}", file=sys.stderr)
+        return 1
 
 
 def check_keys(where: str, d, required, optional=(), others: bool = False):
