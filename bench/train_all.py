@@ -7,7 +7,8 @@ before, and still does for a model of more than one rank), side by side.
 Both arms train the nine models of configs/train/tiny.yaml for --steps steps on the tiny grid's
 dataset (--data, or generated into a temporary folder through a local Ray, verified), each into a
 fresh runs folder; the arms alternate, --repeats times each; wall seconds of the whole arm, start of
-its first Python included. The weights each arm ends with are compared tensor for tensor: the fit
+its first Python included (the old `train all` also started a parent process beside the nine, so
+the second arm is, if anything, faster than what it replaces). The weights each arm ends with are compared tensor for tensor: the fit
 is the same either way, only where it runs differs.
 """
 from __future__ import annotations

@@ -97,9 +97,11 @@ def t_interval(mean: float, residuals, n: float, level: float) -> list[float]:
     return [float(mean - half), float(mean + half)]
 
 
-def mae_interval(errors, level: float = CONFIDENCE) -> list[float]:
-    """Percentile-bootstrap interval of the mean of |errors|."""
-    return mean_interval(np.abs(np.asarray(errors, float)), level)
+def mae_interval(errors, level: float = CONFIDENCE, groups=None) -> list[float]:
+    """Interval of the MAE (Eq. 10), the mean of |errors|: mean_interval's (whole groups resampled where
+    given), cut at 0, which the symmetric t interval of a few groups can reach past."""
+    lo, hi = mean_interval(np.abs(np.asarray(errors, float)), level, groups=groups)
+    return [max(lo, 0.0), hi]
 
 
 def model_test(spec, probs, n_f: int, dataset, set_name: str) -> dict:

@@ -39,7 +39,7 @@ import numpy as np
 
 from datagen.common.errors import ConfigError
 from datagen.common.files import write_json, write_text
-from infer.evaluate import CONFIDENCE, mean_interval
+from infer.evaluate import CONFIDENCE, mae_interval, mean_interval
 
 METHODS = ("networks", "mfp")
 
@@ -65,11 +65,6 @@ def share(hit, groups) -> tuple[float, list[float]]:
     """The percentage of samples where hit holds, and its interval over environments."""
     hit = 100 * np.asarray(hit, float)
     return float(hit.mean()), within(mean_interval(hit, groups=groups), 0, 100)
-
-
-def mae_interval(error, groups) -> list[float]:
-    """The interval of an MAE (Eq. 10) over environments (groups: each sample's), cut at 0."""
-    return within(mean_interval(np.abs(np.asarray(error, float)), groups=groups), 0)
 
 
 def accuracy(right, groups) -> dict:
@@ -197,8 +192,8 @@ FOCALIZED = ("networks", "mfp", "mfp_focalized")
 def mae_scores(range_error_km, depth_error_m, groups) -> dict:
     """Range and depth MAE (Eq. 10) with their intervals over environments (groups: each sample's)."""
     r, z = np.abs(np.asarray(range_error_km, float)), np.abs(np.asarray(depth_error_m, float))
-    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": mae_interval(r, groups),
-            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": mae_interval(z, groups)}
+    return {"range_mae_km": float(r.mean()), "range_mae_km_ci95": mae_interval(r, groups=groups),
+            "depth_mae_m": float(z.mean()), "depth_mae_m_ci95": mae_interval(z, groups=groups)}
 
 
 def focalized_pooled(factors: dict) -> dict:
@@ -256,7 +251,7 @@ def alone_suite(bundle, name: str, suite_dir) -> dict:
                             else (f.depth_m[keep], 1.0, "depth_mae_m"))
         err = (class_values(spec)[p.argmax(1)] - true) * scale
         out[fname] = {"samples": int(keep.sum()), key: float(np.abs(err).mean()),
-                      f"{key}_ci95": mae_interval(err, env), "env": env.tolist(),
+                      f"{key}_ci95": mae_interval(err, groups=env), "env": env.tolist(),
                       "error": err.tolist()}
     return out
 

@@ -90,13 +90,14 @@ def paired(results: dict, factors) -> dict:
 def clustered(scores: dict) -> dict:
     """A table cell's headline interval again, environments resampled: step-1 accuracy from its
     per-sample `correct`, a range or depth model's MAE from its `error` (keys ending `_ci95_env`)."""
-    from infer.mismatch import mae_interval, share
+    from infer.evaluate import mae_interval
+    from infer.mismatch import share
     out = {}
     if "correct" in scores:
         out["step1_accuracy_ci95_env"] = share(scores["correct"], scores["env"])[1]
     for key in ("range_mae_km", "depth_mae_m"):
         if key in scores and "error" in scores:
-            out[f"{key}_ci95_env"] = mae_interval(scores["error"], scores["env"])
+            out[f"{key}_ci95_env"] = mae_interval(scores["error"], groups=scores["env"])
     return out
 
 

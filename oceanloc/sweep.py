@@ -13,8 +13,9 @@ A sweep file (configs/sweeps/*.yaml) is data:
 Each variant's config is written to OUT/configs/<variant>.yaml (`base:` the training config) and
 checked, all of them before the first model trains; each model is fitted as `train all` fits it
 (train.fit_all.fit_one: here on one rank, else in a process of its own) into OUT/<variant>/, its
-wall time measured around that fit, then scored: best val_loss and its step, the last validation's accuracy and MAE (the
-validation environment, what a recipe is chosen on), and infer.evaluate.model_tests on cases 1-4
+wall time measured around that fit (sweeps before 690e8e7 timed a process each, 9 s more a model
+on the 2-core EPYC), then scored: best val_loss and its step, the last validation's accuracy and
+MAE (the validation environment, what a recipe is chosen on), and infer.evaluate.model_tests on cases 1-4
 (what is reported, not chosen on). A finished variant's OUT/<variant>/<model>/sweep.json is kept and
 not retrained. Writes OUT/sweep.csv and OUT/sweep.md.
 
