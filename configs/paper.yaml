@@ -75,4 +75,4 @@ generate:                                 # datagen.plan: shards and evaluation 
   seed: 0                                 # shuffles environments into shards; seeds evaluation spectrum and noise
   envs_per_shard: 512                     # environments per shard group: 273 groups x 7 range blocks, 68-128 MB a shard
   snr_db: [5, 10, 15, 20]                 # SNR evaluation sets on case 3 (Sec. III D 4, Eq. 13), dB
-  noise_realizations: 1                   # noisy copies of each SNR set
+  noise_realizations: 4                   # noisy copies of each SNR set: 1,028 samples an SNR, intervals over all

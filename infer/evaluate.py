@@ -263,6 +263,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     snrs = sorted((s for s in ds.eval_sets if s.startswith("case3-snr")), key=lambda s: float(s[9:].replace("p", ".")))
     print(f"evaluate: SNR (Fig. 10): {', '.join(snrs)}", file=sys.stderr, flush=True)
     m["snr"] = {s[9:]: step_tests(loc, ds, s) for s in snrs}
+    m["noise_realizations"] = ds.info["settings"]["noise_realizations"]  # per SNR: the intervals are over all
     if compare:
         other = Localizer(compare, backend, need=(RANGE_MODEL, DEPTH_MODEL))  # all Fig. 10 uses
         m["compare"] = {"bundle": str(compare), "snr": {s[9:]: step_tests(other, ds, s) for s in snrs}}
@@ -300,13 +301,17 @@ def report_markdown(m: dict) -> str:
     rows.append("\nThe cascade's range at 12 m, its depth where the paper tests depth; over 1-20 km and every depth at "
                 "continuous positions: the mismatch suite's in-prior factor (`infer evaluate --suite mismatch`, mismatch.md).")
     other = m.get("compare", {}).get("snr", {})
-    snr = ["| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |"
+    k = m.get("noise_realizations", 1)
+    snr = [f"Each SNR: {k} noise realization{'s' * (k > 1)} of case 3's test positions "
+           "(`generate.noise_realizations`); brackets: 95 % intervals over all of them.\n",
+           "| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |"
            + (" compared bundle: step-1 % / range km / depth m |" if other else ""), "|---|---|---|---|" + "---|" * bool(other)]
     for s, t in m["snr"].items():
         pr, pd = p["snr_range_mae_km"].get(s, "-"), p["snr_depth_mae_m"].get(s, "-")
         c = other.get(s)
-        snr.append(f"| {s} | {t['step1_accuracy_percent']:.1f} | {t.get('range_mae_km', float('nan')):.3f} ({pr}) | "
-                   f"{t.get('depth_mae_m', float('nan')):.2f} ({pd}) |"
+        snr.append(f"| {s} | {t['step1_accuracy_percent']:.1f}{ci(t, 'step1_accuracy_ci95', '.1f')} | "
+                   f"{t.get('range_mae_km', float('nan')):.3f}{ci(t, 'range_mae_km_ci95', '.3f')} ({pr}) | "
+                   f"{t.get('depth_mae_m', float('nan')):.2f}{ci(t, 'depth_mae_m_ci95', '.2f')} ({pd}) |"
                    + (f" {c['step1_accuracy_percent']:.1f} / {c.get('range_mae_km', float('nan')):.3f} / "
                       f"{c.get('depth_mae_m', float('nan')):.2f} |" if c else ""))
     if other:

@@ -90,11 +90,14 @@ def fig10(m: dict, out: Path) -> str:
         x = [float(s) for s in snr]
         for ax, key, label in zip(axes, ("step1_accuracy_percent", "range_mae_km", "depth_mae_m"),
                                   ("step-1 accuracy (%)", "range MAE (km)", "depth MAE (m)")):
-            ax.plot(x, [snrs[s].get(key, np.nan) for s in snr], "o-", label=label_)
+            y = np.array([snrs[s].get(key, np.nan) for s in snr])
+            ci = np.array([snrs[s].get(f"{key.removesuffix('_percent')}_ci95", [np.nan, np.nan]) for s in snr], float)
+            # the 95 % intervals over every noise realization, where the set's metrics carry them
+            ax.errorbar(x, y, yerr=np.abs(ci.T - y), fmt="o-", capsize=3, label=label_)
             ax.set_xlabel("SNR (dB)")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-    axes[0].set_title("case 3 with noise (Eq. 13)")
+    axes[0].set_title("case 3 with noise (Eq. 13); bars: 95 % intervals", fontsize=9)
     if len(curves) > 1:
         axes[0].legend(fontsize=6)
     return _save(fig, out, "fig10_snr.png")

@@ -59,6 +59,30 @@ def test_tiny_dataset_is_complete_with_manifest(tiny_dataset):
     assert info["groups"] == 4 and len(info["blocks"]) == BLOCKS
 
 
+def test_each_snr_set_holds_independent_noise_realizations_of_one_field(tiny_dataset):
+    """generate.noise_realizations (2 in the tiny config): per part, that many records of the same
+    field, each with its own noise at the set's SNR (Eq. 13), all of them read by the evaluation."""
+    import numpy as np
+
+    from datagen.dataset.dataset import Dataset
+    from infer.evaluate import part
+    ds = Dataset(tiny_dataset[0])
+    assert ds.info["settings"]["noise_realizations"] == 2
+    recs = [r for r in ds.eval_records("case3-snr10") if r.header["part"] == "step2-depth"]
+    assert [(r.key, r.header["realization"]) for r in recs] == [("step2-depth-r0", 0), ("step2-depth-r1", 1)]
+    a, b = recs
+    np.testing.assert_array_equal(a.arrays["p"], b.arrays["p"])  # one field
+    na, nb = a.arrays["noise"], b.arrays["noise"]
+    assert abs(np.corrcoef(na.real.ravel(), nb.real.ravel())[0, 1]) < 0.1  # independent draws
+    for n in (na, nb):  # each realization at the set's SNR, over its 90 samples
+        power = np.sum(np.abs(a.arrays["p"]) ** 2, -1) / np.sum(np.abs(n) ** 2, -1)
+        assert 10 * np.log10(power.mean()) == pytest.approx(10.0, abs=0.5)
+    mag, r, z = part(ds, "case3-snr10", "step2-depth")
+    assert len(mag) == 2 * a.mag[..., 0].size and not np.array_equal(mag[:90], mag[90:])
+    clean = [rec for rec in ds.eval_records("case3") if rec.header["part"] == "step2-depth"]
+    assert len(clean) == 1 and clean[0].key == "step2-depth"  # noiseless sets keep one record
+
+
 def test_rerun_reuses_everything(copy_dataset, ray_local):
     root = copy_dataset()
     mtimes = {p: p.stat().st_mtime_ns for p in root.rglob("*.tar")}
