@@ -1,7 +1,7 @@
 """What this CPU gives the mini network (configs/train/mini.yaml): eager against torch.compile, and
 the loader's share of a real fit's step, in one run.
 
-    python bench/mini_cpu.py [--steps 60]     # the "mini" section of bench/results/train.json
+    python bench/mini_cpu.py [--steps 60] [--rounds 2]    # the "mini" section of bench/results/train.json
 
 Arms on one fixed synthetic batch (384 unit-norm 101-frequency features, K = 71 classes:
 ResNet50-2-2-R through the mini's class, layers [1, 1, 1, 1], width 16), forward + cross-entropy +
@@ -11,12 +11,15 @@ compile; the arms alternate step by step so drift hits both; samples/s = batch /
 The loader's share: samples/s of `python -m train fit` of the mini's ResNet50-2-2-R on --data for
 --fit-steps steps (Lightning, the loader in its one worker process, validation off) against the
 eager step alone: share = 1 - fit rate / step rate; and the same fit with `loader.features: device`
-(Eqs. 2-4 in the training process instead of the loader worker).
+(Eqs. 2-4 in the training process instead of the loader worker); the two fits alternate --rounds
+times and each arm reports its median, every round's rate kept.
 """
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -31,6 +34,7 @@ from torch import nn
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from machine import cpu_model, git  # noqa: E402  (bench/machine.py)
 from train.config import load_train_config  # noqa: E402
 from train.resnet1d import resnet1d  # noqa: E402
 
@@ -65,7 +69,12 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--data", default="out/mini/data", help="a verified mini dataset (make mini, or datagen generate)")
     ap.add_argument("--fit-steps", type=int, default=300)
+    ap.add_argument("--rounds", type=int, default=2, help="alternations of the two fit arms")
     args = ap.parse_args(argv)
+    from datagen.dataset.manifest import is_verified
+    if not is_verified(args.data):  # before the minutes of the step arms, not after them
+        raise SystemExit(f"error: --data: got {args.data!r}; allowed: a verified dataset "
+                         f"(make mini, or `python -m datagen verify {args.data}`)")
     torch.set_num_threads(2)
     from train.fit import trainer_settings
     cfg = load_train_config("mini")
@@ -87,14 +96,24 @@ def main(argv=None) -> int:
     for _ in range(args.steps):
         for a in arms.values():
             a["times"].append(step(a["model"], a["opt"], x, t, bf16))
-    out = {"precision": "bf16-mixed" if bf16 else "32-true", "batch": 384, "threads": 2}
+    out = {"precision": "bf16-mixed" if bf16 else "32-true", "batch": 384, "threads": 2, "cpu": cpu_model(),
+           "cores_allowed": len(os.sched_getaffinity(0)), "torch": torch.__version__,
+           "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+           "commit": git("rev-parse", "HEAD"), "uncommitted_changes": bool(git("status", "--porcelain"))}
     for name, a in arms.items():
         out[name] = {"samples_per_s": round(384 / statistics.median(a["times"])), "warmup_s": round(a["warmup_s"], 1)}
     out["compile_speedup"] = round(out["compiled"]["samples_per_s"] / out["eager"]["samples_per_s"], 2)
-    out["fit_samples_per_s"] = round(fit_rate(args.data, args.fit_steps))
+    print(json.dumps(out), flush=True)  # the step arms, before the fits' minutes
+    # the fits alternate too, --rounds times: a shared machine's speed drifts over minutes (on one 2-core
+    # EPYC a fit read 688 samples/s and the same fit 393 twenty minutes later, with no steal reported)
+    fits = {"loader": [], "device": []}  # where Eqs. 2-4 are computed: the loader worker, the training process
+    for _ in range(args.rounds):
+        for where, rates in fits.items():
+            rates.append(round(fit_rate(args.data, args.fit_steps, where)))
+    out["fit_samples_per_s"] = round(statistics.median(fits["loader"]))
+    out["fit_samples_per_s_features_on_device"] = round(statistics.median(fits["device"]))
+    out["fit_rounds"] = fits
     out["loader_share"] = round(1 - out["fit_samples_per_s"] / out["eager"]["samples_per_s"], 2)
-    # Eqs. 2-4 moved from the loader worker to the training process (here the CPU is that "device")
-    out["fit_samples_per_s_features_on_device"] = round(fit_rate(args.data, args.fit_steps, "device"))
     print(json.dumps(out, indent=1))
     path = ROOT / "bench" / "results" / "train.json"
     result = json.loads(path.read_text()) if path.is_file() else {}
