@@ -302,8 +302,8 @@ def report_markdown(m: dict) -> str:
                 "continuous positions: the mismatch suite's in-prior factor (`infer evaluate --suite mismatch`, mismatch.md).")
     other = m.get("compare", {}).get("snr", {})
     k = m.get("noise_realizations", 1)
-    snr = [f"Each SNR: {k} noise realization{'s' * (k > 1)} of case 3's test positions "
-           "(`generate.noise_realizations`); brackets: 95 % intervals over all of them.\n",
+    snr = [(f"Each SNR: {k} noise realization{'s' * (k > 1)} of case 3's test positions "
+            "(`generate.noise_realizations`); brackets: 95 % intervals over all of them.\n"),
            "| SNR dB | step-1 accuracy % | range MAE km (paper) | depth MAE m (paper) |"
            + (" compared bundle: step-1 % / range km / depth m |" if other else ""), "|---|---|---|---|" + "---|" * bool(other)]
     for s, t in m["snr"].items():

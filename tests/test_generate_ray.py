@@ -77,7 +77,7 @@ def test_each_snr_set_holds_independent_noise_realizations_of_one_field(tiny_dat
     for n in (na, nb):  # each realization at the set's SNR, over its 90 samples
         power = np.sum(np.abs(a.arrays["p"]) ** 2, -1) / np.sum(np.abs(n) ** 2, -1)
         assert 10 * np.log10(power.mean()) == pytest.approx(10.0, abs=0.5)
-    mag, r, z = part(ds, "case3-snr10", "step2-depth")
+    mag = part(ds, "case3-snr10", "step2-depth")[0]
     assert len(mag) == 2 * a.mag[..., 0].size and not np.array_equal(mag[:90], mag[90:])
     clean = [rec for rec in ds.eval_records("case3") if rec.header["part"] == "step2-depth"]
     assert len(clean) == 1 and clean[0].key == "step2-depth"  # noiseless sets keep one record
