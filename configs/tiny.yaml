@@ -22,4 +22,4 @@ generate:                     # datagen.plan: 4 shard groups of 4 environments x
   seed: 0
   envs_per_shard: 4
   snr_db: [5, 10, 15, 20]
-  noise_realizations: 2         # more than one, so the tests and the main job read several
+  noise_realizations: 4         # the paper's: tiny is the paper's config on a smaller grid

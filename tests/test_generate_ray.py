@@ -60,17 +60,18 @@ def test_tiny_dataset_is_complete_with_manifest(tiny_dataset):
 
 
 def test_each_snr_set_holds_independent_noise_realizations_of_one_field(tiny_dataset):
-    """generate.noise_realizations (2 in the tiny config): per part, that many records of the same
-    field, each with its own noise at the set's SNR (Eq. 13), all of them read by the evaluation."""
+    """generate.noise_realizations (4 in the tiny config, as in the paper's): per part, that many
+    records of the same field, each with its own noise at the set's SNR (Eq. 13), all of them read
+    by the evaluation."""
     import numpy as np
 
     from datagen.dataset.dataset import Dataset
     from infer.evaluate import part
     ds = Dataset(tiny_dataset[0])
-    assert ds.info["settings"]["noise_realizations"] == 2
+    assert ds.info["settings"]["noise_realizations"] == 4
     recs = [r for r in ds.eval_records("case3-snr10") if r.header["part"] == "step2-depth"]
-    assert [(r.key, r.header["realization"]) for r in recs] == [("step2-depth-r0", 0), ("step2-depth-r1", 1)]
-    a, b = recs
+    assert [(r.key, r.header["realization"]) for r in recs] == [(f"step2-depth-r{k}", k) for k in range(4)]
+    a, b = recs[:2]
     np.testing.assert_array_equal(a.arrays["p"], b.arrays["p"])  # one field
     na, nb = a.arrays["noise"], b.arrays["noise"]
     assert abs(np.corrcoef(na.real.ravel(), nb.real.ravel())[0, 1]) < 0.1  # independent draws
@@ -78,7 +79,7 @@ def test_each_snr_set_holds_independent_noise_realizations_of_one_field(tiny_dat
         power = np.sum(np.abs(a.arrays["p"]) ** 2, -1) / np.sum(np.abs(n) ** 2, -1)
         assert 10 * np.log10(power.mean()) == pytest.approx(10.0, abs=0.5)
     mag = part(ds, "case3-snr10", "step2-depth")[0]
-    assert len(mag) == 2 * a.mag[..., 0].size and not np.array_equal(mag[:90], mag[90:])
+    assert len(mag) == 4 * a.mag[..., 0].size and not np.array_equal(mag[:90], mag[90:180])
     clean = [rec for rec in ds.eval_records("case3") if rec.header["part"] == "step2-depth"]
     assert len(clean) == 1 and clean[0].key == "step2-depth"  # noiseless sets keep one record
 

@@ -150,8 +150,8 @@ def test_evaluate_writes_every_figure_and_metric(tiny_bundle, tiny_dataset, tmp_
     assert r.returncode == 0, r.stderr[-3000:]
     m = json.loads((out / "metrics.json").read_text())
     assert set(m["cases"]) == {"case1", "case2", "case3", "case4"} and set(m["snr"]) == {"5", "10", "15", "20"}
-    assert m["noise_realizations"] == 2  # the tiny config's: every SNR set's realizations are scored
-    for t, n in [*((t, 96) for t in [*m["cases"].values(), m["spectrum"]]), *((t, 2 * 96) for t in m["snr"].values())]:
+    assert m["noise_realizations"] == 4  # the tiny config's: every SNR set's realizations are scored
+    for t, n in [*((t, 96) for t in [*m["cases"].values(), m["spectrum"]]), *((t, 4 * 96) for t in m["snr"].values())]:
         assert {"step1_accuracy_percent", "range_mae_km", "depth_mae_m"} <= set(t)
         assert 0 <= t["step1_accuracy_percent"] <= 100 and len(t["step1"]["pred"]) == n
     for k in m["cascade"].values():
@@ -162,7 +162,7 @@ def test_evaluate_writes_every_figure_and_metric(tiny_bundle, tiny_dataset, tmp_
         assert (out / f).stat().st_size > 20_000 and f in m["figures"]
     text = (out / "README.md").read_text()
     assert "(97.9)" in text and "(0.08)" in text and "| case4 |" in text
-    assert "Each SNR: 2 noise realizations" in text
+    assert "Each SNR: 4 noise realizations" in text
     row = next(line for line in text.splitlines() if line.startswith("| 10 |"))
     lo, hi = m["snr"]["10"]["step1_accuracy_ci95"]
     assert f"[{lo:.1f}, {hi:.1f}]" in row and row.count("[") == 3  # accuracy, range and depth intervals

@@ -98,7 +98,7 @@ def test_evaluate_puts_the_baseline_beside_the_networks(tiny_bundle, tiny_datase
     b = m["baseline"]["exhaustive"]
     assert set(b) >= {"case1", "case2", "case3", "case4", "case3-spectrum", "case3-snr5", "case3-snr20"}
     assert b["replicas"] == 16 * 30 * 191 and b["seconds_per_sample"] > 0
-    for name, n in (("case1", 96), ("case3-snr20", 2 * 96)):  # the tiny config's two noise realizations
+    for name, n in (("case1", 96), ("case3-snr20", 4 * 96)):  # the tiny config's four noise realizations
         t = b[name]
         assert 0 <= t["step1_accuracy_percent"] <= 100 and len(t["step1"]["pred"]) == n
         assert t["range_mae_km"] >= 0 and t["depth_mae_m"] >= 0
