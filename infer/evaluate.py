@@ -199,13 +199,16 @@ def mfp_tests(loc, ds, replicas, sets: list[str], focalize_n: int) -> dict:
         if key == "step1":
             true1, pred1 = label(loc.step1, r), label(loc.step1, np.clip(er, *loc.step1.interval_m))
             t["step1_accuracy_percent"] = 100 * float(np.mean(pred1 == true1))
+            t["step1_accuracy_ci95"] = wilson(int(np.sum(pred1 == true1)), len(true1))  # as the networks' (model_test)
             t["step1"] = {"range_km": (r / 1e3).tolist(), "pred": pred1.tolist(), "range_pred_km": (er / 1e3).tolist()}
             t["range_errors_km"] = (np.abs(er - r) / 1e3).tolist()
         elif key == "range":
             t["range_mae_km"] = float(np.mean(np.abs(er - r)) / 1e3)
+            t["range_mae_km_ci95"] = mae_interval((er - r) / 1e3)
             t["range"] = {"true": (r / 1e3).tolist(), "pred": (er / 1e3).tolist()}
         else:
             t["depth_mae_m"] = float(np.mean(np.abs(ez - z)))
+            t["depth_mae_m_ci95"] = mae_interval(ez - z)
             t["depth"] = {"true": z.tolist(), "pred": ez.tolist()}
             t["depth_errors_m"] = np.abs(ez - z).tolist()
         i += len(r)

@@ -102,6 +102,9 @@ def test_evaluate_puts_the_baseline_beside_the_networks(tiny_bundle, tiny_datase
         t = b[name]
         assert 0 <= t["step1_accuracy_percent"] <= 100 and len(t["step1"]["pred"]) == n
         assert t["range_mae_km"] >= 0 and t["depth_mae_m"] >= 0
+        for key in ("step1_accuracy", "range_mae_km", "depth_mae_m"):  # intervals, as the networks' have
+            lo, hi = t[f"{key}_ci95"]
+            assert lo <= t[key.replace("accuracy", "accuracy_percent")] <= hi
     text = (out / "README.md").read_text()
     assert "Matched-field baselines" in text and "| case3-snr5 |" in text
     assert (out / "fig10_snr.png").stat().st_size > 20_000
