@@ -315,8 +315,9 @@ def report_markdown(m: dict) -> str:
         snr.append(f"| {s} | {t['step1_accuracy_percent']:.1f}{ci(t, 'step1_accuracy_ci95', '.1f')} | "
                    f"{t.get('range_mae_km', float('nan')):.3f}{ci(t, 'range_mae_km_ci95', '.3f')} ({pr}) | "
                    f"{t.get('depth_mae_m', float('nan')):.2f}{ci(t, 'depth_mae_m_ci95', '.2f')} ({pd}) |"
-                   + (f" {c['step1_accuracy_percent']:.1f} / {c.get('range_mae_km', float('nan')):.3f} / "
-                      f"{c.get('depth_mae_m', float('nan')):.2f} |" if c else ""))
+                   + (f" {c['step1_accuracy_percent']:.1f}{ci(c, 'step1_accuracy_ci95', '.1f')} / "
+                      f"{c.get('range_mae_km', float('nan')):.3f}{ci(c, 'range_mae_km_ci95', '.3f')} / "
+                      f"{c.get('depth_mae_m', float('nan')):.2f}{ci(c, 'depth_mae_m_ci95', '.2f')} |" if c else ""))
     if other:
         snr.append(f"\nCompared bundle: `{m['compare']['bundle']}`.")
     base = []
@@ -334,9 +335,12 @@ def report_markdown(m: dict) -> str:
         for name, t in b.items():
             if isinstance(t, dict) and name in nets:
                 n = nets[name]
-                base.append(f"| {name} | {t['step1_accuracy_percent']:.1f} ({n['step1_accuracy_percent']:.1f}) | "
-                            f"{t['range_mae_km']:.3f} ({n.get('range_mae_km', float('nan')):.3f}) | "
-                            f"{t['depth_mae_m']:.2f} ({n.get('depth_mae_m', float('nan')):.2f}) |")
+                base.append(f"| {name} | {t['step1_accuracy_percent']:.1f}{ci(t, 'step1_accuracy_ci95', '.1f')} "
+                            f"({n['step1_accuracy_percent']:.1f}) | "
+                            f"{t['range_mae_km']:.3f}{ci(t, 'range_mae_km_ci95', '.3f')} "
+                            f"({n.get('range_mae_km', float('nan')):.3f}) | "
+                            f"{t['depth_mae_m']:.2f}{ci(t, 'depth_mae_m_ci95', '.2f')} "
+                            f"({n.get('depth_mae_m', float('nan')):.2f}) |")
         if "focalized" in m["baseline"]:
             fo = m["baseline"]["focalized"]
             n = sum(len(v) for v in fo.values() if isinstance(v, list))

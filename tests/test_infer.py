@@ -165,7 +165,8 @@ def test_evaluate_writes_every_figure_and_metric(tiny_bundle, tiny_dataset, tmp_
     assert "Each SNR: 4 noise realizations" in text
     row = next(line for line in text.splitlines() if line.startswith("| 10 |"))
     lo, hi = m["snr"]["10"]["step1_accuracy_ci95"]
-    assert f"[{lo:.1f}, {hi:.1f}]" in row and row.count("[") == 3  # accuracy, range and depth intervals
+    # accuracy, range and depth intervals, for the bundle and again for the compared one (here the same)
+    assert row.count(f"[{lo:.1f}, {hi:.1f}]") == 2 and row.count("[") == 6
 
 
 @pytest.mark.parametrize("case", ["shape", "nan", "zeros", "no-bundle", "incomplete", "freqs"])

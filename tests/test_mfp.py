@@ -106,7 +106,10 @@ def test_evaluate_puts_the_baseline_beside_the_networks(tiny_bundle, tiny_datase
             lo, hi = t[f"{key}_ci95"]
             assert lo <= t[key.replace("accuracy", "accuracy_percent")] <= hi
     text = (out / "README.md").read_text()
-    assert "Matched-field baselines" in text and "| case3-snr5 |" in text
+    assert "Matched-field baselines" in text
+    row = next(line for line in text.splitlines() if line.startswith("| case3-snr5 |"))
+    lo, hi = b["case3-snr5"]["step1_accuracy_ci95"]
+    assert f"{b['case3-snr5']['step1_accuracy_percent']:.1f} [{lo:.1f}, {hi:.1f}]" in row and row.count("[") == 3
     assert (out / "fig10_snr.png").stat().st_size > 20_000
 
 
