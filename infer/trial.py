@@ -240,12 +240,20 @@ def ship_noise(f, gain, level, n: int, hop: int, fs_hz: float, freqs_hz, rng) ->
 def ambient(n: int, db_per_octave: float, fs_hz: float, freqs_hz, rng) -> np.ndarray:
     """n samples of Gaussian noise whose power falls db_per_octave with frequency (held below
     AMBIENT_FLOOR_HZ), scaled so that its mean power per frequency over the analysis band is unit-variance
-    white noise's: the SNR of Eq. 13 keeps its meaning."""
-    f = np.fft.rfftfreq(n, 1 / fs_hz)
+    white noise's: the SNR of Eq. 13 keeps its meaning.
+    The white draw is filtered with its FFT zero-padded to a length of small prime factors: a recording's
+    length is whatever its last arrival makes it, and one with a large prime factor costs pocketfft
+    several times as much (the default trial's 34,144,864 = 2^5 13 211 389 samples: this ambient took 4.3 s
+    where the unpadded one took 12.7 s, on a 2-core EPYC).
+    Padding makes the filtering linear rather than circular, which differs only within the gain's short
+    impulse response of the recording's ends, seconds before the first pulse."""
+    from scipy.fft import next_fast_len
+    m = next_fast_len(n, real=True)
+    f = np.fft.rfftfreq(m, 1 / fs_hz)
     gain = 10 ** (db_per_octave / 20 * np.log2(np.maximum(f, AMBIENT_FLOOR_HZ) / np.min(freqs_hz)))
     band = (f >= np.min(freqs_hz)) & (f <= np.max(freqs_hz))
     gain /= np.sqrt(np.mean(gain[band] ** 2))
-    return np.fft.irfft(np.fft.rfft(rng.standard_normal(n)) * gain, n)
+    return np.fft.irfft(np.fft.rfft(rng.standard_normal(n), m) * gain, m)[:n]
 
 
 def write_wav(path: Path, x: np.ndarray, fs_hz: float):

@@ -99,6 +99,20 @@ def test_the_ambient_noise_falls_with_frequency_at_white_noise_power_in_band():
     assert np.mean(np.abs(frontend.dft(x, fs, np.arange(100, 201.0))) ** 2) == pytest.approx(4 / n, rel=0.05)
 
 
+def test_the_ambient_noise_at_a_prime_length_is_the_circular_filters_away_from_the_ends():
+    from infer.trial import AMBIENT_FLOOR_HZ, ambient
+    fs, n, band = 6000.0, 600_011, np.arange(100, 201.0)  # a prime: no fast FFT of this length exists
+    x = ambient(n, -6.0, fs, band, rng := np.random.default_rng(3))
+    after = rng.standard_normal()  # the ambient draws n white samples, no more: what follows it is unchanged
+    white = np.random.default_rng(3).standard_normal(n + 1)
+    f = np.fft.rfftfreq(n, 1 / fs)  # the reference: the same gain, applied circularly at the length itself
+    gain = 10 ** (-6.0 / 20 * np.log2(np.maximum(f, AMBIENT_FLOOR_HZ) / 100))
+    gain /= np.sqrt(np.mean(gain[(f >= 100) & (f <= 200)] ** 2))
+    ref = np.fft.irfft(np.fft.rfft(white[:n]) * gain, n)
+    inner = slice(int(fs), n - int(fs))  # a second from either end: the gain's impulse response has died out
+    assert after == white[n] and np.sqrt(np.mean((x - ref)[inner] ** 2) / np.mean(ref ** 2)) < 1e-4
+
+
 def test_the_ship_noise_follows_its_channel_and_level_without_ripple():
     from infer import frontend
     from infer.trial import ship_noise
