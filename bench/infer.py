@@ -22,7 +22,10 @@ Localizer's onnxruntime sessions run intra_op_num_threads=1.
         spectra (--batches, default 256 and 1024), --repeats calls per arm, after one warm-up call
         per arm at the first size only; the arms alternate call by call.
     (c) bf16: the torch arm under torch.autocast("cpu", dtype=torch.bfloat16) (weights stay fp32).
-        Speed only: with random weights nothing here says how accurate bf16 is.
+        Speed only: with random weights nothing here says how accurate bf16 is. Measured only on a CPU
+        with native bf16 (train.precision: avx512_bf16 or amx_bf16), the precision the project would
+        choose there; elsewhere oneDNN emulates it in fp32, which times the emulation (and took most of
+        this bench's 20 minutes on an AVX2 EPYC), so the JSON says why the arm is absent.
     (d) int8: Localizer(backend="onnx-int8"), static int8 QDQ models on onnxruntime. Speed only here
         too; its accuracy against fp32, measured on the trained mini bundle (out/mini: infer export
         --quantize int8, infer evaluate --backend onnx-int8 beside the torch report), is copied into
@@ -66,7 +69,7 @@ from machine import cpu_model, forward_macs, git  # noqa: E402  (bench/machine.p
 
 from datagen.problem.features import N_F, features
 from datagen.problem.grids import load_config
-from train.precision import cpu_flags
+from train.precision import cpu_flags, cpu_has_native_bf16
 from train.resnet1d import STRIDES, TABLE1_LAYERS
 
 RESULT = ROOT / "bench" / "results" / "infer.json"
@@ -364,7 +367,9 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
     f = len(loc_torch.freqs_hz)
     rng = np.random.default_rng(SEED + 1)
     wrap = autocast_around_localize(loc_torch, spectra(rng, 4, f))
-    arms = {"torch": loc_torch, "onnx": loc_onnx, "torch_bf16": bf16_localizer(loc_torch), "onnx_int8": loc_int8}
+    bf16 = cpu_has_native_bf16()
+    arms = {"torch": loc_torch, "onnx": loc_onnx, **({"torch_bf16": bf16_localizer(loc_torch)} if bf16 else {}),
+            "onnx_int8": loc_int8}
     macs = {n: forward_macs(net, f) for n, net in loc_torch._nets.items()}
     cascade_macs = macs[loc_torch.step1.name] + statistics.mean(
         macs[r.name] + macs[d.name] for r, d in loc_torch.routes)
@@ -387,7 +392,8 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
     best_lat = min((lat[a]["median_ms"], a) for a in arms)
     return {
         "benchmark": "Localizer.localize (infer/localizer.py): the full-size two-step cascade (9 x ResNet50-1D, "
-                     "Table 1/3), one core, torch fp32 vs onnxruntime fp32 vs torch bf16 autocast vs onnxruntime int8",
+                     f"Table 1/3), one core, torch fp32 vs onnxruntime fp32{' vs torch bf16 autocast' * bf16} vs "
+                     "onnxruntime int8",
         "latency_ms": lat,
         "throughput": thr,
         "per_model_ms": models,
@@ -401,14 +407,15 @@ def measure(args, bundle: Path, batches: list[int], core: int, bundle_facts: dic
                      "arm at the first batch size only (it warms the batched path); per_model_ms: median ms of the "
                      "features and of Localizer.logits of one model on the full batch (not its routed part), "
                      "after one warm-up call",
-        "arms": {"torch": "Localizer(backend='torch'), fp32, torch.no_grad",
+        "arms": {name: text for name, text in {"torch": "Localizer(backend='torch'), fp32, torch.no_grad",
                  "onnx": "Localizer(backend='onnx'): onnxruntime CPUExecutionProvider, intra_op_num_threads=1",
                  "torch_bf16": "the torch arm with every network under torch.autocast('cpu', dtype=torch.bfloat16), "
                                "logits cast back to fp32; weights stay fp32",
                  "onnx_int8": "Localizer(backend='onnx-int8'): infer.export.quantize's static int8 QDQ models "
                               "(int8 weights per channel, uint8 activations; first Conv and Gemm fp32) on "
-                              "onnxruntime CPUExecutionProvider, intra_op_num_threads=1"},
-        "bf16_note": BF16_NOTE,
+                              "onnxruntime CPUExecutionProvider, intra_op_num_threads=1"}.items() if name in arms},
+        "bf16_note": BF16_NOTE if bf16 else ("not measured: this CPU has neither avx512_bf16 nor amx_bf16, so "
+                                             "autocast would time oneDNN's fp32 emulation of bf16"),
         "int8_note": INT8_NOTE,
         "int8_accuracy_mini": int8_accuracy_mini(),
         "baselines": base,
