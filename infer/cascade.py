@@ -142,6 +142,8 @@ class Localizer:
     def check(self, spectra, freqs_hz=None) -> np.ndarray:
         """The input as (N, F) and its leading shape, refused with one ConfigError line if it cannot be localized."""
         x = np.asarray(spectra)
+        if not np.issubdtype(x.dtype, np.number):  # text or booleans: np.isfinite below would raise on text
+            raise ConfigError("input dtype", str(x.dtype), "numbers: complex pressure or magnitudes")
         if x.ndim == 0 or x.shape[-1] != len(self.freqs_hz):
             raise ConfigError("input shape", tuple(x.shape), f"(..., {len(self.freqs_hz)}): the bundle's frequencies last")
         if x.size == 0:

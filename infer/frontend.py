@@ -91,9 +91,14 @@ def read_recording(path, fs_hz: float | None = None, clips: bool = False) -> tup
         if fs_hz is None:
             raise ConfigError("--fs", None, "the sampling rate in Hz of a .npy time series")
         try:
-            x = np.load(path, allow_pickle=False).astype(np.float64)
+            x = np.load(path, allow_pickle=False)
         except (ValueError, OSError, EOFError) as e:
             raise ConfigError("--input", str(path), f"a complete .npy of numbers ({e})") from None
+        # a complex series would lose its imaginary part to astype with only a warning; text would
+        # pass it where it reads as numbers
+        if not np.issubdtype(x.dtype, np.number) or np.iscomplexobj(x):
+            raise ConfigError("--input dtype", str(x.dtype), "real numbers: pressure samples of one hydrophone")
+        x = x.astype(np.float64)
     else:
         raise ConfigError("--input", str(path), "a .wav or .npy time series")
     if clips and x.ndim == 2 and x.shape[0] > 1 and x.shape[1] > 1 and path.suffix.lower() == ".npy":

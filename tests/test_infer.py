@@ -169,7 +169,7 @@ def test_evaluate_writes_every_figure_and_metric(tiny_bundle, tiny_dataset, tmp_
     assert row.count(f"[{lo:.1f}, {hi:.1f}]") == 2 and row.count("[") == 6
 
 
-@pytest.mark.parametrize("case", ["shape", "nan", "zeros", "no-bundle", "incomplete", "freqs"])
+@pytest.mark.parametrize("case", ["shape", "nan", "zeros", "no-bundle", "incomplete", "freqs", "text"])
 def test_localize_refuses_bad_input_in_one_line(case, tiny_bundle, tiny_dataset, tmp_path):
     import shutil
     p, _ = case_pressure(tiny_dataset)
@@ -192,6 +192,8 @@ def test_localize_refuses_bad_input_in_one_line(case, tiny_bundle, tiny_dataset,
         (bundle / "models.json").write_text(json.dumps(models))
     elif case == "freqs":
         extra = ["--freqs", "100:300:2"]
+    elif case == "text":  # numbers written as text: the shape is right, the values are not numbers
+        x = x.astype(str)
     np.save(tmp_path / "x.npy", x)
     out = tmp_path / "res" / "r.json"
     r = subprocess.run([sys.executable, "-m", "infer", "localize", "--models", str(bundle), "--input",
