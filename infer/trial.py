@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError, check_range
+from datagen.common.errors import ConfigError, check_range, check_seed
 from datagen.common.files import write_json, write_text
 from datagen.common.progress import Throttle
 from datagen.problem.features import features
@@ -315,6 +315,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     from datagen.problem.grids import load_config
     from infer.cascade import Localizer
     from infer.mfp import Space
+    check_seed("--seed", seed)
     check_settings(pulses, interval_s, snr_db, baseline, data, focalize, water, ship_snr_db)
     loc = Localizer(models, backend)
     ds = None

@@ -90,7 +90,8 @@ def test_the_reader_refuses_a_changed_or_unknown_file(suite, tmp_path):
 
 
 @pytest.mark.parametrize("args, field", [(["--samples", "0"], "--samples"), (["--factors", "fog"], "--factors"),
-                                         (["--config", "nowhere.yaml"], "config"), ("existing", "--out")])
+                                         (["--config", "nowhere.yaml"], "config"), ("existing", "--out"),
+                                         (["--seed", "-5"], "--seed")])
 def test_bad_input_is_one_line_and_writes_nothing(args, field, suite, tmp_path):
     out = suite if args == "existing" else tmp_path / "s"
     argv = ["--config", "tiny", "--out", str(out), "--samples", "32"] + ([] if args == "existing" else args)

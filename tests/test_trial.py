@@ -137,7 +137,8 @@ def test_the_ship_noise_follows_its_channel_and_level_without_ripple():
 
 @pytest.mark.parametrize("extra, field", [(["--interval-s", "3"], "--interval-s"), (["--baseline", "mfp"], "--data"),
                                           (["--pulses", "0"], "--pulses"), (["--snr-far", "200"], "--snr-far"),
-                                          (["--water", "winter"], "--water"), (["--ship-snr", "-30"], "--ship-snr")])
+                                          (["--water", "winter"], "--water"), (["--ship-snr", "-30"], "--ship-snr"),
+                                          (["--seed", "-1"], "--seed")])
 def test_bad_trial_arguments_exit_2_before_any_work(extra, field, tiny_bundle, tmp_path, capsys):
     out = tmp_path / "t"
     assert run_trial(tiny_bundle, out, *extra) == 2

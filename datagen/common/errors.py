@@ -1,6 +1,7 @@
 """Error types of bad input (ConfigError) and bad data (ShardError), so the CLI can print one line
 and exit non-zero."""
 import math
+import numbers
 import sys
 from collections.abc import Mapping
 
@@ -66,5 +67,13 @@ def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=F
         lo_s = "-inf" if lo is None else f"{lo:g}"
         hi_s = "inf" if hi is None else f"{hi:g}"
         right = ")" if hi is None else right
-        raise ConfigError(field, v, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
+        shown = int(value) if isinstance(value, numbers.Integral) else v  # a count reads "got 0", not "got 0.0"
+        raise ConfigError(field, shown, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
     return v
+
+
+def check_seed(field: str, value) -> int:
+    """Return value as an int if it is an integer >= 0 (what numpy's generators take), else raise ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise ConfigError(field, value, "an integer >= 0")
+    return int(value)

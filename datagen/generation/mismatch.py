@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_seed
 from datagen.common.files import write_bytes, write_json
 from datagen.common.progress import Throttle
 from datagen.dataset.suite import FACTORS, FORMAT
@@ -199,6 +199,7 @@ def write_suite(config, out, samples: int = 2048, seed: int = 2019, factors=FACT
     from datagen.problem.grids import load_config
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
         raise ConfigError("--samples", samples, "an integer >= 1 (per factor)")
+    check_seed("--seed", seed)
     unknown = [f for f in factors if f not in FACTORS]
     if unknown or not factors:
         raise ConfigError("--factors", unknown or list(factors), f"some of {list(FACTORS)}")

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from datagen.common.errors import ConfigError, check_keys
+from datagen.common.errors import ConfigError, check_keys, check_seed
 
 FAMILY = "thermocline"
 #: parameter -> (unit, the physical bounds a span must lie in)
@@ -79,9 +79,7 @@ class ProfilePrior:
         check_keys(where, raw, ("family", "seed", *PARAMETERS))
         if raw["family"] != FAMILY:
             raise ConfigError(f"{where}.family", raw["family"], f"'{FAMILY}' (the one family this version draws)")
-        seed = raw["seed"]
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ConfigError(f"{where}.seed", seed, "an integer >= 0")
+        seed = check_seed(f"{where}.seed", raw["seed"])
         spans = {}
         for name, (unit, (lo_ok, hi_ok)) in PARAMETERS.items():
             span = raw[name]
