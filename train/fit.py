@@ -51,6 +51,8 @@ def trainer_settings(cfg: TrainConfig, overrides: dict | None = None, ray: RayWo
         raise ConfigError("trainer", unknown, f"keys of {list(TRAINER_KEYS)}")
     t = {**cfg.trainer, **{k: v for k, v in (overrides or {}).items() if v is not None}}
     check_trainer_flags(t)
+    if t["precision"] != "auto":
+        _check_precision(t["precision"])
     t["num_nodes"] = _positive("--trainer.num_nodes", t["num_nodes"])
     accelerator = str(t["accelerator"])
     if accelerator not in ("auto", "cpu", "gpu", "cuda"):
@@ -95,6 +97,16 @@ def check_trainer_flags(t: dict):
         if key in FIT_OWNS or key not in known:
             raise ConfigError(f"trainer.{key}", t[key], "a Lightning Trainer argument that fit does not set itself "
                                                          f"(not one of {list(FIT_OWNS)})")
+
+
+def _check_precision(v):
+    """A precision Lightning refuses, refused in one line here: Lightning raises it deep inside Trainer()."""
+    from lightning.fabric.connector import _convert_precision_to_unified_args  # Lightning's own check
+    try:
+        _convert_precision_to_unified_args(v)
+    except ValueError:
+        raise ConfigError("--trainer.precision", v, "auto or one of Lightning's: 32-true, bf16-mixed, 16-mixed, "
+                                                    "bf16-true, 16-true, 64-true") from None
 
 
 def _positive(field, v) -> int:
