@@ -100,8 +100,9 @@ def check_trainer_flags(t: dict):
 
 
 def _check_precision(v):
-    """A precision Lightning refuses, refused in one line here: Lightning raises it deep inside Trainer()."""
-    from lightning.fabric.connector import _convert_precision_to_unified_args  # Lightning's own check
+    """A precision Lightning refuses, refused in one line here (Lightning's own check, which it runs deep
+    inside Trainer() and ends in a traceback)."""
+    from lightning.fabric.connector import _convert_precision_to_unified_args
     try:
         _convert_precision_to_unified_args(v)
     except ValueError:
