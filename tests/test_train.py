@@ -175,7 +175,7 @@ def test_summary_lists_the_nine_models_and_the_papers_schedule():
 
 @pytest.mark.parametrize("case", ["model", "missing", "unverified", "no-validation", "blocks", "batch", "devices",
                                   "other-run", "config", "other-world", "trainer-owned", "trainer-unknown",
-                                  "trainer-kind", "precision"])
+                                  "trainer-kind", "precision", "strategy"])
 def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path, capsys):
     import shutil
 
@@ -230,8 +230,10 @@ def test_bad_input_stops_before_any_work(case, tiny_dataset, tmp_path, capsys):
         args["--config"], field = config(tmp_path, trainer={"max_steps": 3}), "trainer.max_steps"
     elif case == "trainer-kind":
         args["--config"], field = config(tmp_path, trainer=5), "trainer"
-    elif case == "precision":  # Lightning's own error came from inside Trainer(), as a traceback
+    elif case == "precision":  # Lightning's own errors came from inside Trainer(), as tracebacks
         extra, field = ["--trainer.precision", "7"], "--trainer.precision"
+    elif case == "strategy":
+        extra, field = ["--trainer.strategy", "fsdp2x"], "--trainer.strategy"
     elif case == "trainer-unknown":
         args["--config"], field = config(tmp_path, trainer={"sync_batchnrom": True}), "trainer.sync_batchnrom"
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))

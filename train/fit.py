@@ -51,8 +51,7 @@ def trainer_settings(cfg: TrainConfig, overrides: dict | None = None, ray: RayWo
         raise ConfigError("trainer", unknown, f"keys of {list(TRAINER_KEYS)}")
     t = {**cfg.trainer, **{k: v for k, v in (overrides or {}).items() if v is not None}}
     check_trainer_flags(t)
-    if t["precision"] != "auto":
-        _check_precision(t["precision"])
+    _check_lightning_values(t)
     t["num_nodes"] = _positive("--trainer.num_nodes", t["num_nodes"])
     accelerator = str(t["accelerator"])
     if accelerator not in ("auto", "cpu", "gpu", "cuda"):
@@ -99,15 +98,20 @@ def check_trainer_flags(t: dict):
                                                          f"(not one of {list(FIT_OWNS)})")
 
 
-def _check_precision(v):
-    """A precision Lightning refuses, refused in one line here (Lightning's own check, which it runs deep
-    inside Trainer() and ends in a traceback)."""
+def _check_lightning_values(t: dict):
+    """A precision or strategy Lightning refuses, refused in one line here (by Lightning's own checks,
+    which it runs deep inside Trainer() and ends in a traceback)."""
     from lightning.fabric.connector import _convert_precision_to_unified_args
-    try:
-        _convert_precision_to_unified_args(v)
-    except ValueError:
-        raise ConfigError("--trainer.precision", v, "auto or one of Lightning's: 32-true, bf16-mixed, 16-mixed, "
-                                                    "bf16-true, 16-true, 64-true") from None
+    from lightning.pytorch.strategies import StrategyRegistry
+    if t["precision"] != "auto":
+        try:
+            _convert_precision_to_unified_args(t["precision"])
+        except ValueError:
+            raise ConfigError("--trainer.precision", t["precision"], "auto or one of Lightning's: 32-true, bf16-mixed, "
+                                                                     "16-mixed, bf16-true, 16-true, 64-true") from None
+    if isinstance(t["strategy"], str) and t["strategy"] != "auto" and t["strategy"] not in StrategyRegistry:
+        raise ConfigError("--trainer.strategy", t["strategy"], "auto or a name in Lightning's StrategyRegistry: ddp, "
+                                                               "ddp_spawn, fsdp, deepspeed, ...")
 
 
 def _positive(field, v) -> int:
