@@ -118,6 +118,13 @@ def test_field_grid_errors_name_the_option_as_typed(env_file, tmp_path, args, fi
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+def test_sensitivity_takes_no_bathymetry(tmp_path):
+    """Eq. 11 perturbs a range-independent baseline: --bty was accepted there and, without --env, ignored."""
+    (tmp_path / "track.bty").write_text("'L'\n2\n0 70\n20 72\n")
+    r = cli("sensitivity", "--bty", tmp_path / "track.bty", "--out", tmp_path / "s")
+    assert r.returncode == 2 and "unrecognized arguments: --bty" in r.stderr and not (tmp_path / "s").exists()
+
+
 def test_sensitivity_checks_every_sweep_before_any_work(tmp_path):
     """The water-depth sweep goes down to 65 m: a 66 m source fails at once, nothing written."""
     out = tmp_path / "s"

@@ -18,11 +18,13 @@ def add_band(p):
                    help="allowed frequency band in Hz (default: the paper's 100 200)")
 
 
-def add_env(p, required: bool = True, what: str = "environment"):
-    """--env and --bty (datagen.physics.track.load_environment reads them)."""
+def add_env(p, required: bool = True, what: str = "environment", bty: bool = True):
+    """--env and, where a range-dependent environment is allowed (`bty`), --bty
+    (datagen.physics.track.load_environment reads them)."""
     p.add_argument("--env", required=required, help=f"{what}: an environment YAML, a track YAML (nodes or a "
                    "bathymetry: range-dependent), or a KRAKEN .env (see README)")
-    p.add_argument("--bty", default=None, help="an Acoustics Toolbox .bty bathymetry along the track, applied to --env")
+    if bty:
+        p.add_argument("--bty", default=None, help="an Acoustics Toolbox .bty bathymetry along the track, applied to --env")
 
 
 def check_band(field: str, freqs_hz, band):
