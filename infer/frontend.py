@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_range
 
 SAMPLE_RATE_HZ = 6000.0  # the paper's recording
 PULSE_S = 2.0  # the paper's window: 12,000 samples at 6 kHz
@@ -113,8 +113,8 @@ def read_recording(path, fs_hz: float | None = None, clips: bool = False) -> tup
 def check_recording(x: np.ndarray, fs_hz: float, freqs_hz, pulse_s: float):
     """Refuse what cannot be localized, before any work (see the module docstring)."""
     freqs_hz = np.asarray(freqs_hz, float)
-    if not fs_hz > 0:
-        raise ConfigError("sampling rate", fs_hz, "> 0 Hz")
+    check_range("sampling rate", fs_hz, 0, None, lo_open=True, unit="Hz")  # NaN and inf too: they reach int()
+    check_range("--pulse-s", pulse_s, 0, None, lo_open=True, unit="s")
     if fs_hz / 2 <= freqs_hz.max():
         raise ConfigError("sampling rate", fs_hz, f"> {2 * freqs_hz.max():g} Hz (Nyquist above {freqs_hz.max():g} Hz)")
     df = np.min(np.diff(freqs_hz)) if len(freqs_hz) > 1 else freqs_hz[0]
@@ -205,6 +205,8 @@ def pulses(x: np.ndarray, fs_hz: float, freqs_hz, pulse_s: float = PULSE_S,
            threshold_db: float = THRESHOLD_DB) -> Pulses:
     """Detect, segment and transform every pulse of a recording, each with its SNR and clipping."""
     check_recording(x, fs_hz, freqs_hz, pulse_s)
+    # at or below 0 dB half the noise's blocks cross the median floor: every one an onset
+    check_range("--threshold-db", threshold_db, 0, 80, lo_open=True, unit="dB above the noise floor")
     freqs_hz = np.asarray(freqs_hz, float)
     n = int(round(pulse_s * fs_hz))
     on = onsets(*envelope(x, fs_hz, (freqs_hz.min(), freqs_hz.max())), n, threshold_db)
@@ -228,6 +230,7 @@ def clips(x: np.ndarray, fs_hz: float, freqs_hz, pulse_s: float | None = None) -
     """Transform pre-cut clips, one pulse each: the rows of a (P, N) array (N / fs_hz s each, which
     pulse_s, if given, must equal), or consecutive windows of pulse_s (default PULSE_S) of a 1-D series
     whose length must be a whole number of them."""
+    check_range("sampling rate", fs_hz, 0, None, lo_open=True, unit="Hz")  # before it sizes the clips
     if x.ndim == 2:
         if pulse_s is not None and abs(pulse_s * fs_hz - x.shape[1]) > 0.5:
             raise ConfigError("--pulse-s", pulse_s, f"{x.shape[1] / fs_hz:g} s, the clips' own length, or not given")

@@ -65,7 +65,7 @@ def test_synthesis_refuses_frequencies_off_its_grid():
 @pytest.mark.parametrize("case", ["silent", "clipped", "low-fs", "short-window", "no-pulse", "fs-for-wav",
                                   "npy-without-fs", "stereo", "wav-header-cut", "wav-data-cut", "empty-spectra",
                                   "npy-cut", "clips-ragged", "clips-threshold", "clips-on-spectra", "min-snr",
-                                  "npy-complex"])
+                                  "npy-complex", "fs-inf", "pulse-nan", "threshold-negative"])
 def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, tmp_path, capsys):
     from scipy.io import wavfile
 
@@ -94,6 +94,12 @@ def test_bad_recordings_exit_2_in_one_line_and_write_nothing(case, tiny_bundle, 
         extra += ["--clips", "--threshold-db", "6"]
     elif case == "min-snr":
         extra += ["--min-snr-db", "-40"]
+    elif case == "fs-inf":  # NaN and inf reached int() as tracebacks
+        extra = ["--fs", "inf"]
+    elif case == "pulse-nan":
+        extra += ["--pulse-s", "nan"]
+    elif case == "threshold-negative":  # half the noise would cross it: onsets everywhere
+        extra += ["--threshold-db", "-5"]
     elif case == "npy-complex":  # an analytic signal, say: its real part alone is not what was recorded
         x = x + 1j * x
     if case in ("fs-for-wav", "wav-header-cut", "wav-data-cut"):
