@@ -24,11 +24,10 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json, write_text
 from infer.paper import CASES, PAPER
 
@@ -255,7 +254,9 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     db = Dataset(replicas) if baseline and replicas else ds
     if not np.allclose(db.freqs_hz, loc.freqs_hz):
         raise ConfigError("--replicas", str(replicas), "a replica database at the bundle's frequencies")
-    out = Path(out)
+    # the compared bundle is read before any work: a bad one used to stop the run after the cases
+    other = Localizer(compare, backend, need=(RANGE_MODEL, DEPTH_MODEL)) if compare else None  # all Fig. 10 uses
+    out = check_out_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
     m = {"bundle": str(models), "data": str(data), "backend": backend}
     print("evaluate: cases 1-4 (Figs. 7, 8)", file=sys.stderr, flush=True)
@@ -267,8 +268,7 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     print(f"evaluate: SNR (Fig. 10): {', '.join(snrs)}", file=sys.stderr, flush=True)
     m["snr"] = {s[9:]: step_tests(loc, ds, s) for s in snrs}
     m["noise_realizations"] = ds.info["settings"]["noise_realizations"]  # per SNR: the intervals are over all
-    if compare:
-        other = Localizer(compare, backend, need=(RANGE_MODEL, DEPTH_MODEL))  # all Fig. 10 uses
+    if other is not None:
         m["compare"] = {"bundle": str(compare), "snr": {s[9:]: step_tests(other, ds, s) for s in snrs}}
     print("evaluate: the cascade over 1-20 km (Fig. 13)", file=sys.stderr, flush=True)
     m["cascade"] = {c: cascade_test(loc, ds, c) for c in CASES}

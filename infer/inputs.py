@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import atomic_path
 
 
@@ -39,6 +39,7 @@ def localize_file(models, input_path, out, fs_hz: float | None = None, pulse_s: 
     out = Path(out)
     if out.suffix != ".json":
         raise ConfigError("--out", str(out), "a path ending in .json")
+    check_out_dir("--out", out.parent)
     series = fs_hz is not None or Path(input_path).suffix.lower() == ".wav"
     if not series:
         for flag, v in (("--pulse-s", pulse_s), ("--threshold-db", threshold_db), ("--min-snr-db", min_snr_db),

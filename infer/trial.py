@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError, check_range, check_seed
+from datagen.common.errors import ConfigError, check_out_dir, check_range, check_seed
 from datagen.common.files import write_json, write_text
 from datagen.common.progress import Throttle
 from datagen.problem.features import features
@@ -62,6 +62,7 @@ from infer import frontend
 from infer.paper import PAPER
 
 PULSES, FIRST_LEG, PAUSE_S, INTERVAL_S = 80, 47, 600.0, 64.0  # 47 in 50 min, 10 min off, 33 in 35 min
+FOCALIZE = 4  # pulses focalized with --baseline mfp by default: about a minute each on 2 cores
 TRACK_M = (3000.0, 16000.0)
 DEPTH_M = (5.0, 8.0)
 DEPTH_PERIOD_S = 1800.0  # the source depth's slow swing within DEPTH_M
@@ -306,7 +307,7 @@ def check_settings(pulses: int, interval_s: float, snr_db, baseline, data, focal
 
 def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: float = INTERVAL_S,
               snr_db: tuple[float, float] = SNR_DB, backend: str = "torch", baseline: str | None = None, data=None,
-              focalize: int = 4, water: str = WATER[0], ship_snr_db: float = SHIP_SNR_DB) -> dict:
+              focalize: int = FOCALIZE, water: str = WATER[0], ship_snr_db: float = SHIP_SNR_DB) -> dict:
     """The synthetic sea trial into OUT (trial.wav, truth.csv, trial.csv, metrics.json, README.md, the
     figures); returns the metrics. snr_db: the pulse's in-band SNR over the ambient noise at the track's
     near and far ends; ship_snr_db: over the towing ship's noise, all along; baseline
@@ -316,6 +317,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     from infer.cascade import Localizer
     from infer.mfp import Space
     check_seed("--seed", seed)
+    out = check_out_dir("--out", out)
     check_settings(pulses, interval_s, snr_db, baseline, data, focalize, water, ship_snr_db)
     loc = Localizer(models, backend)
     ds = None

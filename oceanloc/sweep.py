@@ -40,7 +40,7 @@ from pathlib import Path
 import yaml
 
 from datagen.common.config_files import CONFIG_DIR, merge, read_yaml, resolve_config
-from datagen.common.errors import ConfigError, check_keys
+from datagen.common.errors import ConfigError, check_keys, check_out_dir
 from datagen.common.files import write_json, write_text
 
 SWEEPS = CONFIG_DIR / "sweeps"
@@ -135,6 +135,7 @@ def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: l
     from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
     from train.fit import prepare
+    check_out_dir("--out", out)
     ds = Dataset(data)
     suite = read_suite(mismatch, "--mismatch")[0] if mismatch else None
     names = [m["name"] for m in ds.info["models"]]

@@ -131,3 +131,29 @@ def test_sensitivity_checks_every_sweep_before_any_work(tmp_path):
     r = cli("sensitivity", "--source-depth", 66, "--out", out)
     assert r.returncode == 2 and r.stderr.startswith("error: --source-depth[0]: got 66.0")
     assert not out.exists() and "ETA" not in r.stdout
+
+
+@pytest.mark.parametrize("cli_name, argv", [
+    ("datagen", ["sensitivity", "--out", "{f}"]),
+    ("datagen", ["mismatch", "--config", "tiny", "--out", "{f}/suite", "--samples", "32"]),
+    ("infer", ["localize", "--models", "{bundle}", "--input", "{spectra}", "--out", "{f}/r.json"]),
+    ("infer", ["evaluate", "--models", "{bundle}", "--data", "{data}", "--out", "{f}"]),
+    ("infer", ["trial", "--models", "{bundle}", "--out", "{f}", "--pulses", "2"]),
+    ("train", ["fit", "--config", "tiny", "--model", "ResNet50-2-2-R", "--data", "{data}", "--out", "{f}"]),
+    ("oceanloc", ["run", "--out", "{f}"]),
+    ("oceanloc", ["sweep", "--sweep", "mini", "--data", "{data}", "--out", "{f}"]),
+])
+def test_an_out_that_is_a_file_is_refused_before_any_work(cli_name, argv, tiny_bundle, tiny_dataset, tmp_path, capsys):
+    """mkdir raised FileExistsError or NotADirectoryError there, some commands after their work."""
+    import importlib
+    f = tmp_path / "taken.npy"
+    np.save(f, np.ones((2, 101)))
+    spectra = tmp_path / "x.npy"
+    np.save(spectra, np.ones((2, 101)))
+    before = f.read_bytes()
+    main = importlib.import_module(f"{cli_name}.cli").main
+    capsys.readouterr()
+    code = main([a.format(f=f, bundle=tiny_bundle, data=tiny_dataset[0], spectra=spectra) for a in argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: --out: ") and f"a directory ({f} is a file)" in err[0], err
+    assert f.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["taken.npy", "x.npy"]

@@ -291,3 +291,13 @@ def test_few_groups_get_students_t_and_cover():
     assert mean_interval(v, groups=env) == pytest.approx([m.mean() - half, m.mean() + half])
     assert mean_interval(v, groups=np.zeros(env.size)) == [-np.inf, np.inf]
     assert len(set(env)) < FEW_GROUPS
+
+
+def test_calibrate_refuses_a_factor_without_a_suite(tiny_bundle, tiny_dataset, capsys):
+    """--factor was accepted with --data and ignored: the fit was on the validation set all the same."""
+    from infer.cli import main
+    before = (tiny_bundle / "models.json").read_bytes()
+    capsys.readouterr()
+    assert main(["calibrate", "--models", str(tiny_bundle), "--data", str(tiny_dataset[0]), "--factor", "noise"]) == 2
+    assert capsys.readouterr().err.strip().startswith("error: --factor: got 'noise'")
+    assert (tiny_bundle / "models.json").read_bytes() == before

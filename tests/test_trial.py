@@ -88,6 +88,26 @@ def test_the_trial_runs_the_baseline_on_the_same_pulses(tiny_bundle, tiny_datase
     assert m["water"] == "grid" and m["ssp"] == [[0.0, 1480.0], [73.0, 1480.0]]  # the replicas' own column
 
 
+def test_fewer_pulses_than_the_default_focalization_focalize_them_all(monkeypatch):
+    """--pulses 2 alone was refused: its default --focalize 4 exceeded the pulses."""
+    import argparse
+
+    from infer import trial
+    from infer.commands import trial as command
+    seen = []
+    monkeypatch.setattr(trial, "run_trial", lambda *a: seen.append(a[9]))
+    for given, expected in (([], [2]), (["--focalize", "1"], [1])):
+        p = argparse.ArgumentParser()
+        command.add_arguments(p)
+        seen.clear()
+        command.run(p.parse_args(["--models", "m", "--out", "o", "--pulses", "2", *given]))
+        assert seen == expected
+    p = argparse.ArgumentParser()
+    command.add_arguments(p)
+    command.run(p.parse_args(["--models", "m", "--out", "o"]))
+    assert seen[-1] == trial.FOCALIZE  # the default where the pulses allow it
+
+
 def test_the_ambient_noise_falls_with_frequency_at_white_noise_power_in_band():
     from infer import frontend
     from infer.trial import ambient

@@ -29,7 +29,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json
 from datagen.dataset.manifest import dataset_id, is_verified
 from train.config import TRAINER_KEYS, TrainConfig
@@ -129,7 +129,7 @@ def prepare(cfg: TrainConfig, model: str, data, out, trainer: dict | None = None
     """Every check, before any work: returns what the run needs. trainer: overrides of the config's
     trainer section; max_steps caps the schedule."""
     from datagen.dataset.dataset import Dataset
-    data, out = str(data), str(out)
+    data, out = str(data), str(check_out_dir("--out", out))
     if max_steps is not None and max_steps < 1:
         raise ConfigError("--max-steps", max_steps, "an integer >= 1")
     if not Path(data).is_dir():

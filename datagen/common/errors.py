@@ -4,6 +4,7 @@ import math
 import numbers
 import sys
 from collections.abc import Mapping
+from pathlib import Path
 
 
 class ConfigError(ValueError):
@@ -70,6 +71,18 @@ def check_range(field: str, value, lo=None, hi=None, *, lo_open=False, hi_open=F
         shown = int(value) if isinstance(value, numbers.Integral) else v  # a count reads "got 0", not "got 0.0"
         raise ConfigError(field, shown, f"{left}{lo_s}, {hi_s}{right}{(' ' + unit) if unit else ''}")
     return v
+
+
+def check_out_dir(field: str, path) -> Path:
+    """Path(path), refused where it or a folder above it is a file: mkdir would raise there, after
+    the checks and often after the work."""
+    p = Path(path)
+    for q in (p, *p.parents):
+        if q.exists():
+            if not q.is_dir():
+                raise ConfigError(field, str(path), f"a directory ({q} is a file)")
+            break
+    return p
 
 
 def check_seed(field: str, value) -> int:

@@ -43,11 +43,10 @@ import io
 import sys
 import zlib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError, check_seed
+from datagen.common.errors import ConfigError, check_out_dir, check_seed
 from datagen.common.files import write_bytes, write_json
 from datagen.common.progress import Throttle
 from datagen.dataset.suite import FACTORS, FORMAT
@@ -204,7 +203,7 @@ def write_suite(config, out, samples: int = 2048, seed: int = 2019, factors=FACT
     if unknown or not factors:
         raise ConfigError("--factors", unknown or list(factors), f"some of {list(FACTORS)}")
     cfg = load_config(config)
-    out = Path(out)
+    out = check_out_dir("--out", out)
     if (out / "suite.json").exists():
         raise ConfigError("--out", str(out), "a directory without a suite (it holds one: remove it or pick another)")
     per = PER_ENV[0] * PER_ENV[1]

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from datagen.common.errors import check_out_dir
 from datagen.common.files import atomic_path
 
 
@@ -134,6 +135,7 @@ def write_sensitivity(out, env=None, source_range_m: float = 12000.0, source_dep
     from datagen.problem.grids import FREQS_HZ
 
     env = BASELINE if env is None else env
+    out = check_out_dir("--out", out)
     check_positions(env, [source_depth_m], [source_range_m], "--source-depth", "--source-range-km", ("km", 1000.0))
     check_sweeps(env, source_range_m, source_depth_m)
     out = Path(out)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from infer.commands.flags import add_backend_flag, add_bundle_flag
-from infer.trial import INTERVAL_S, PULSES, SEED, SHIP_SNR_DB, SNR_DB, WATER
+from infer.trial import FOCALIZE, INTERVAL_S, PULSES, SEED, SHIP_SNR_DB, SNR_DB, WATER
 
 
 def add_arguments(p):
@@ -21,12 +21,15 @@ def add_arguments(p):
     add_backend_flag(p)
     p.add_argument("--baseline", choices=("mfp",), default=None, help="also localize with the matched-field baselines")
     p.add_argument("--data", default=None, help="with --baseline mfp: the dataset whose training shards are the replicas")
-    p.add_argument("--focalize", type=int, default=4, metavar="N",
-                   help="with --baseline mfp: focalized MFP on N pulses spread over the track (default 4; about a minute each here)")
+    p.add_argument("--focalize", type=int, default=None, metavar="N",
+                   help=f"with --baseline mfp: focalized MFP on N pulses spread over the track (default {FOCALIZE}, or "
+                        "every pulse where there are fewer; about a minute each here)")
 
 
 def run(args) -> int:
     from infer.trial import run_trial
+    # a default is not an error: --pulses 2 alone was refused for the 4 focalized pulses it had not asked for
+    focalize = min(FOCALIZE, max(args.pulses, 0)) if args.focalize is None else args.focalize
     run_trial(args.models, args.out, args.seed, args.pulses, args.interval_s, (args.snr_near, args.snr_far),
-              args.backend, args.baseline, args.data, args.focalize, args.water, args.ship_snr)
+              args.backend, args.baseline, args.data, focalize, args.water, args.ship_snr)
     return 0
