@@ -27,6 +27,7 @@ from pathlib import Path
 
 from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import sha256_file, write_json
+from datagen.common.ray_session import check_address
 from datagen.dataset.suite import FACTORS
 from datagen.generation.mismatch import PER_ENV, write_suite
 
@@ -62,6 +63,7 @@ def prepare_job(out="out/tiny", grid: str = "tiny", train_config: str = "tiny", 
     if max_steps is not None and max_steps < 1:
         raise ConfigError("--max-steps", max_steps, "an integer >= 1")
     check_out_dir("--out", out)
+    check_address(address)
     if focalize < 0:
         raise ConfigError("--focalize", focalize, "an integer >= 0 (pulses)")
     if suite_samples < 1:

@@ -157,6 +157,19 @@ def test_config_errors_stop_before_ray_with_nothing_written(case, tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("args, env, field", [(["--address", "nonsense"], {}, "--address"),
+                                              (["--address", "http://head:8265"], {}, "--address"),
+                                              ([], {"RAY_ADDRESS": "head"}, "RAY_ADDRESS")])
+def test_an_address_ray_cannot_parse_is_refused_before_any_work(args, env, field, tmp_path):
+    """ray.init raised it as a traceback, after dataset.json was written."""
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "datagen", "generate", "--config", "tiny", "--out", str(out), *args],
+                       capture_output=True, text=True, cwd=ROOT, env={**NO_RAY, **env}, timeout=60)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {field}: "), r.stderr
+    assert not out.exists()
+
+
 def test_output_of_another_plan_is_refused(copy_dataset, tmp_path):
     root = copy_dataset()
     r = subprocess.run([sys.executable, "-m", "datagen", "generate", "--config", "paper", "--out", str(root)],

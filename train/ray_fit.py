@@ -41,9 +41,11 @@ def ray_fit(cfg: TrainConfig, model: str, data, out, workers: int, gpus_per_work
             audit: str | None = None) -> None:
     """Fit one model on `workers` Ray Train workers of the cluster at address (else RAY_ADDRESS, else a
     local Ray). cpus_per_worker: default 1 + the config's loader workers."""
+    from datagen.common.ray_session import check_address
     from train.fit import RayWorkers, prepare
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
+    check_address(address)
     if float(gpus_per_worker) != int(gpus_per_worker) or gpus_per_worker < 0:
         raise ConfigError("--gpus-per-worker", gpus_per_worker, "a whole number of GPUs >= 0 (NCCL ranks do not share one)")
     gpus_per_worker = int(gpus_per_worker)

@@ -17,6 +17,8 @@ import logging
 import os
 import sys
 
+from datagen.common.errors import ConfigError
+
 MODE = "RAY_AUTH_MODE"
 
 
@@ -29,6 +31,21 @@ def secure() -> str:
     return os.environ.setdefault(MODE, "token")
 
 
+def check_address(address: str | None) -> str | None:
+    """The address connect() joins (address, else RAY_ADDRESS; None: a local Ray), refused in one line
+    where Ray could not parse it: ray.init raised that as a traceback, after the job had begun."""
+    field = "--address" if address else "RAY_ADDRESS"
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    if address is None or address in ("auto", "local"):
+        return address
+    scheme, sep, rest = address.rpartition("://")
+    host, colon, port = rest.rpartition(":")
+    if (sep and scheme != "ray") or not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ConfigError(field, address, "HOST:PORT of a Ray cluster (its GCS, 6379 by default), ray://HOST:PORT "
+                                          "(Ray Client), auto or local; http://HOST:8265 is `ray job submit`'s")
+    return address
+
+
 def connect(address: str | None) -> bool:
     """Join the cluster at address (or RAY_ADDRESS), else start a local Ray on this machine's cores.
     Returns True if this call started or joined Ray (and should shut it down)."""
@@ -36,7 +53,7 @@ def connect(address: str | None) -> bool:
     import ray
     if ray.is_initialized():
         return False
-    address = address or os.environ.get("RAY_ADDRESS")
+    address = check_address(address)
     if address:
         ray.init(address=address, logging_level=logging.WARNING)
     else:

@@ -32,7 +32,7 @@ from pathlib import Path
 from datagen.common.errors import ConfigError
 from datagen.common.files import TMP_MARK, sha256_file, write_json
 from datagen.common.progress import Throttle
-from datagen.common.ray_session import connect
+from datagen.common.ray_session import check_address, connect
 from datagen.dataset.format import record_members, train_key
 from datagen.dataset.manifest import (
     DATASET,
@@ -194,6 +194,7 @@ def generate(config, root, *, address: str | None = None, workers: int | None = 
     plan, sets = prepare(config, with_eval)
     if workers is not None and workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
+    check_address(address)
     if root.exists() and not root.is_dir():
         raise ConfigError("--out", str(root), "a directory (new, empty, or an earlier output of this job)")
     created = not root.exists()
