@@ -327,7 +327,6 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
         if not np.allclose(ds.freqs_hz, loc.freqs_hz):
             raise ConfigError("--data", data, "a dataset of the bundle's frequencies")
     space = Space.of_dataset(ds.info) if ds else Space.of_config(load_config("paper"))
-    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     truth = draw_truth(pulses, interval_s, snr_db, seed, rng, ship_snr_db)

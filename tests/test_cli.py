@@ -135,6 +135,7 @@ def test_sensitivity_checks_every_sweep_before_any_work(tmp_path):
 
 @pytest.mark.parametrize("cli_name, argv", [
     ("datagen", ["sensitivity", "--out", "{f}"]),
+    ("datagen", ["generate", "--config", "tiny", "--out", "{f}/data"]),
     ("datagen", ["mismatch", "--config", "tiny", "--out", "{f}/suite", "--samples", "32"]),
     ("infer", ["localize", "--models", "{bundle}", "--input", "{spectra}", "--out", "{f}/r.json"]),
     ("infer", ["evaluate", "--models", "{bundle}", "--data", "{data}", "--out", "{f}"]),

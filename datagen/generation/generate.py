@@ -29,7 +29,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import TMP_MARK, sha256_file, write_json
 from datagen.common.progress import Throttle
 from datagen.common.ray_session import check_address, connect
@@ -190,13 +190,11 @@ def generate(config, root, *, address: str | None = None, workers: int | None = 
 
     on_result(result) is called in the driver after each finished task (result: rows, reused, envs,
     pid of the actor process that ran it, cpu_s it took there)."""
-    root = Path(root)
     plan, sets = prepare(config, with_eval)
     if workers is not None and workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
     check_address(address)
-    if root.exists() and not root.is_dir():
-        raise ConfigError("--out", str(root), "a directory (new, empty, or an earlier output of this job)")
+    root = check_out_dir("--out", root)  # a file, or a folder under one: mkdir would raise
     created = not root.exists()
     root.mkdir(parents=True, exist_ok=True)
     try:

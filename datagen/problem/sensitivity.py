@@ -138,7 +138,6 @@ def write_sensitivity(out, env=None, source_range_m: float = 12000.0, source_dep
     out = check_out_dir("--out", out)
     check_positions(env, [source_depth_m], [source_range_m], "--source-depth", "--source-range-km", ("km", 1000.0))
     check_sweeps(env, source_range_m, source_depth_m)
-    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     result = sensitivity(env, FREQS_HZ, source_range_m, source_depth_m, progress)
     paths = out / "sensitivity.csv", out / "sensitivity.png"
