@@ -2,27 +2,40 @@
 configs/sweeps/mini-scaling.yaml), each model's test metric against the sample passes it trained
 for, one power law per width, and the passes each law predicts for the paper's numbers.
 
-The metric is the mean over cases 1-4 of what the paper reports for the model: ResNet50-1's step-1
+The metric is what the paper reports for the model, in two views (VIEWS): the mean over cases 1-4,
+and the in-prior factor of a mismatch suite where the sweep was scored on one (--mismatch). ResNet50-1's step-1
 error (100 - accuracy, %) and ResNet50-2-2-R's range MAE (km). Per width, a least-squares line in
 log-log, metric = a * passes^-b, over that width's runs; the passes it predicts for the paper's
 best numbers (97.9 % step-1 accuracy, i.e. a 2.1 % error, and 0.08 km: Figs. 7 and 8, cases 1-2
-and case 1), reached here by the mean of the four cases, are (a / target)^(1/b). A width with fewer than two budgets, or whose metric does not fall with
-passes (b <= 0), gets no prediction. Extrapolating a power law fitted over one decade by orders
-of magnitude is a rough guide, and says so where it is printed.
+and case 1), reached here by the mean of the four cases, are (a / target)^(1/b). A width with fewer
+than two budgets, or whose metric does not fall with passes (b <= 0), gets no prediction.
 
-Writes OUT/scaling.csv (every run), OUT/scaling.json (the fits and predictions) and OUT/scaling.png.
+Two points fix a line and test nothing, so where a width has three budgets or more the fit is also
+checked the way it is used, by extrapolation: the law through every budget but the largest
+predicts the largest's metric, beside what it measured (`holdout`), and the residuals' rms in log
+is given. Extrapolating a power law by orders of magnitude stays a rough guide, and says so where
+it is printed.
+
+Runs come from sweep directories and from scaling.csv files written before (so budgets trained in
+another session join the fit). A point given twice (one model, width and passes) must read the same
+metric: the sweeps seed the weights and the data order, so a rerun reproduces its metric, and
+`reproduced` lists the points that did.
+
+Writes OUT/scaling.csv (every run), OUT/scaling.json (each view's fits and predictions),
+OUT/scaling.md (the runs and the laws, to read) and OUT/scaling.png (a row per view).
 """
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
 
-from datagen.common.errors import ConfigError
+from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json, write_text
 
-CASE_COLUMNS = ("case1", "case2", "case3", "case4")
+CASE_COLUMNS = ("case1", "case2", "case3", "case4")  # a row of sweep.csv
 #: the paper's mean over cases 1-4 of each model's reported metric (infer.paper.PAPER, Figs. 7 and 8)
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
           "ResNet50-2-2-R": ("range MAE km", lambda mae: mae)}
@@ -44,79 +57,232 @@ def paper_targets() -> dict:
             "ResNet50-2-2-R": min(PAPER["range_mae_km"].values())}
 
 
-def read_runs(runs) -> list[dict]:
-    """One row per trained (variant, model): width (from the variant's written config), passes, metric."""
+#: the two views of a model's metric: the paper's cases (what its targets are defined on: four
+#: environments, so a budget's figure moves with how training happened to treat one of them) and
+#: the in-prior factor of the suite the sweep was scored on (--mismatch: thousands of samples from
+#: environments drawn across the training prior, with 95 % intervals over environments)
+VIEWS = {"cases": "mean of cases 1-4", "in_prior": "in-prior suite"}
+SUITE_FACTOR = "in-prior"
+COLUMNS = ("variant", "model", "width", "passes", "seconds", "cases", "in_prior", "in_prior_lo", "in_prior_hi")
+
+
+def suite_metric(model: str, scores: dict) -> tuple[float, float, float]:
+    """(metric, lo, hi) of a model on a suite factor (infer.mismatch.alone_suite's scores), as the
+    metric is fitted: ResNet50-1's error % (so its interval flips) or the range MAE km."""
+    f = METRIC[model][1]
+    if model == "ResNet50-1":
+        lo, hi = scores["step1_accuracy_ci95"]
+        return f(scores["step1_accuracy_percent"]), f(hi), f(lo)
+    return scores["range_mae_km"], *scores["range_mae_km_ci95"]
+
+
+def read_sweep(runs) -> list[dict]:
+    """One row per trained (variant, model) of a sweep directory: width (from the variant's written
+    config), passes, the cases' metric, and the in-prior suite's where the sweep was scored on one."""
     from train.config import load_train_config
     path = Path(runs) / "sweep.csv"
     if not path.is_file():
-        raise ConfigError("--runs", str(runs), "a sweep directory with sweep.csv (python -m oceanloc sweep)")
+        raise ConfigError("--runs", str(runs), "a sweep directory with sweep.csv (python -m oceanloc sweep) "
+                                               "or a scaling.csv (python -m oceanloc scaling)")
     rows = []
     for r in csv.DictReader(open(path)):
         if r["model"] not in METRIC:
             continue
         cfg = load_train_config(Path(runs) / "configs" / f"{r['variant']}.yaml")
-        value = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASE_COLUMNS]))
+        cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASE_COLUMNS]))
+        prior = (None,) * 3
+        if r.get(f"mm:{SUITE_FACTOR}"):  # scored on a suite: its intervals are in the model's own result
+            scores = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())
+            prior = suite_metric(r["model"], scores["mismatch"]["factors"][SUITE_FACTOR])
         rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "passes": int(r["samples"]),
-                     "seconds": float(r["seconds"]), "metric": float(value)})
-    if not rows:
-        raise ConfigError("--runs", str(runs), f"runs of {sorted(METRIC)} in its sweep.csv")
+                     "seconds": float(r["seconds"]), "cases": float(cases),
+                     **dict(zip(COLUMNS[-3:], prior))})
     return rows
 
 
-def fit(rows: list[dict]) -> dict:
-    """model -> width -> {a, b, predicted_passes}."""
+def read_table(path) -> list[dict]:
+    """The rows of a scaling.csv this command wrote before (in-prior cells empty where not scored)."""
+    with open(path) as f:
+        reader = csv.DictReader(f)
+        if tuple(reader.fieldnames or ()) != COLUMNS:
+            raise ConfigError("--runs", str(path), f"a scaling.csv with the columns {','.join(COLUMNS)}")
+        rows = list(reader)
+    bad = [r for r in rows if r["model"] not in METRIC]
+    if bad:
+        raise ConfigError("--runs", f"{path}: model {bad[0]['model']}", f"runs of {sorted(METRIC)}")
+    number = lambda v: float(v) if v else None
+    return [{"variant": r["variant"], "model": r["model"], "width": int(r["width"]), "passes": int(r["passes"]),
+             "seconds": float(r["seconds"]), **{c: number(r[c]) for c in COLUMNS[-4:]}} for r in rows]
+
+
+def read_runs(sources) -> tuple[list[dict], list[dict]]:
+    """The runs of every source (a sweep directory or a scaling.csv), each point once, and the points
+    that more than one source gave (with the same metrics, else refused)."""
+    sources = [sources] if isinstance(sources, str | Path) else list(sources)
+    rows, seen, reproduced = [], {}, []
+    for source in sources:
+        for r in (read_table(source) if Path(source).is_file() else read_sweep(source)):
+            key = (r["model"], r["width"], r["passes"])
+            if key not in seen:
+                seen[key] = r
+                rows.append(r)
+                continue
+            first = seen[key]
+            both = [v for v in VIEWS if first[v] is not None and r[v] is not None]
+            if all(np.isclose(first[v], r[v], rtol=1e-9, atol=0) for v in both):
+                reproduced.append({"model": r["model"], "width": r["width"], "passes": r["passes"],
+                                   **{v: r[v] for v in both}})
+                for c in COLUMNS[-3:]:  # a rerun may add the suite's scores
+                    first[c] = first[c] if first[c] is not None else r[c]
+                continue
+            v = next(v for v in both if not np.isclose(first[v], r[v], rtol=1e-9, atol=0))
+            raise ConfigError("--runs", f"{r['model']} width {r['width']} at {r['passes']} passes reads "
+                              f"{first[v]:.6g} and {r[v]:.6g} ({VIEWS[v]})",
+                              "one run per model, width and passes, or reruns that reproduce it")
+    if not rows:
+        raise ConfigError("--runs", [str(s) for s in sources], f"runs of {sorted(METRIC)}")
+    return rows, reproduced
+
+
+def power_law(pts) -> tuple[float, float]:
+    """(a, b) of metric = a * passes^-b, least squares in log-log."""
+    slope, icpt = np.polyfit(np.log([p for p, _ in pts]), np.log([m for _, m in pts]), 1)
+    return float(np.exp(icpt)), float(-slope)
+
+
+def fit(rows: list[dict], view: str = "cases") -> dict:
+    """model -> width -> {runs, target, a, b, predicted_passes, and with three budgets or more
+    log_rms and holdout}, on one view of the metric (VIEWS); rows without it are left out."""
     targets, fits = paper_targets(), {}
+    rows = [r for r in rows if r[view] is not None]
     for model in sorted({r["model"] for r in rows}):
         for width in sorted({r["width"] for r in rows if r["model"] == model}):
-            pts = [(r["passes"], r["metric"]) for r in rows if r["model"] == model and r["width"] == width]
+            pts = sorted((r["passes"], r[view]) for r in rows if r["model"] == model and r["width"] == width)
             entry = {"runs": len(pts), "target": targets[model]}
             if len({p for p, _ in pts}) >= 2 and all(m > 0 for _, m in pts):
-                slope, icpt = np.polyfit(np.log([p for p, _ in pts]), np.log([m for _, m in pts]), 1)
-                a, b = float(np.exp(icpt)), float(-slope)
+                a, b = power_law(pts)
                 entry.update(a=a, b=b, predicted_passes=float((a / targets[model]) ** (1 / b)) if b > 0 else None)
+                if len({p for p, _ in pts}) >= 3:
+                    resid = np.log([m for _, m in pts]) - np.log([a * p ** -b for p, _ in pts])
+                    (last, measured), rest = pts[-1], [q for q in pts if q[0] < pts[-1][0]]
+                    ha, hb = power_law(rest)
+                    entry.update(log_rms=float(np.sqrt(np.mean(resid ** 2))),
+                                 holdout={"passes": last, "fitted_up_to": rest[-1][0], "a": ha, "b": hb,
+                                          "predicted": ha * last ** -hb,
+                                          "measured": measured, "ratio": measured / (ha * last ** -hb)})
             fits.setdefault(model, {})[str(width)] = entry
     return fits
 
 
-def plot(rows: list[dict], fits: dict, path: Path) -> None:
+def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
+    """One column per model, one row per view that has fits: the runs, each width's law out to the
+    paper's number, the law without the largest budget (the check), the paper's number and schedule;
+    on the suite, the runs' 95 % intervals and the exhaustive search's figure on the same samples."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     targets, schedule = paper_targets(), paper_passes()
-    models = sorted(fits)
-    fig, axes = plt.subplots(1, len(models), figsize=(5.2 * len(models), 3.8), dpi=150)
-    for ax, model in zip(np.atleast_1d(axes), models):
-        for i, (width, f) in enumerate(sorted(fits[model].items(), key=lambda kv: int(kv[0]))):
-            pts = sorted((r["passes"], r["metric"]) for r in rows if r["model"] == model and r["width"] == int(width))
-            p = np.array(pts)
-            color = f"C{i}"
-            ax.loglog(p[:, 0], p[:, 1], "o", color=color, label=f"width {width}")
-            if "b" in f:
-                end = f.get("predicted_passes") or p[-1, 0]
-                xs = np.logspace(np.log10(p[0, 0]), np.log10(max(end, p[-1, 0])), 50)
-                ax.loglog(xs, f["a"] * xs ** -f["b"], "-", color=color, lw=1,
-                          label=f"fit: {f['a']:.3g} x passes^{-f['b']:.2f}")
-        ax.axhline(targets[model], color="k", ls="--", lw=1, label=f"paper: {targets[model]:.3g}")
-        ax.axvline(schedule[model], color="gray", ls=":", lw=1, label="paper's schedule")
-        ax.set_xlabel("sample passes")
-        ax.set_ylabel(f"{METRIC[model][0]}, mean of cases 1-4")
-        ax.set_title(model)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
+    views = [v for v in VIEWS if fits.get(v)]
+    models = sorted({m for v in views for m in fits[v]})
+    fig, axes = plt.subplots(len(views), len(models), figsize=(5.2 * len(models), 3.8 * len(views)), dpi=150,
+                             squeeze=False)
+    for row, view in zip(axes, views):
+        for ax, model in zip(row, models):
+            by_width = fits[view].get(model, {})
+            for i, (width, f) in enumerate(sorted(by_width.items(), key=lambda kv: int(kv[0]))):
+                runs = sorted((r for r in rows if r["model"] == model and r["width"] == int(width)
+                               and r[view] is not None), key=lambda r: r["passes"])
+                x, y = np.array([r["passes"] for r in runs]), np.array([r[view] for r in runs])
+                color = f"C{i}"
+                if view == "in_prior":
+                    err = np.array([[r[view] - r["in_prior_lo"], r["in_prior_hi"] - r[view]] for r in runs]).T
+                    ax.errorbar(x, y, yerr=err, fmt="o", ms=4, capsize=2, color=color, label=f"width {width} (95 %)")
+                else:
+                    ax.loglog(x, y, "o", color=color, label=f"width {width}")
+                if "b" in f:
+                    end = f.get("predicted_passes") or x[-1]
+                    xs = np.logspace(np.log10(x[0]), np.log10(max(end, x[-1])), 50)
+                    ax.loglog(xs, f["a"] * xs ** -f["b"], "-", color=color, lw=1,
+                              label=f"fit: {f['a']:.3g} x passes^{-f['b']:.2f}")
+                if "holdout" in f:  # the check: the law without the largest budget, out to it
+                    h = f["holdout"]
+                    xs = np.logspace(np.log10(x[0]), np.log10(h["passes"]), 30)
+                    ax.loglog(xs, h["a"] * xs ** -h["b"], "--", color=color, lw=0.8,
+                              label=f"without the largest: {h['predicted']:.3g} predicted, {h['measured']:.3g} measured")
+            if view == "in_prior" and mfp and model in mfp:
+                ax.axhline(mfp[model], color="C3", ls="-.", lw=1,
+                           label=f"exhaustive MFP, same samples: {mfp[model]:.3g}")
+            ax.axhline(targets[model], color="k", ls="--", lw=1, label=f"paper: {targets[model]:.3g}")
+            ax.axvline(schedule[model], color="gray", ls=":", lw=1, label="paper's schedule")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("sample passes")
+            ax.set_ylabel(f"{METRIC[model][0]}, {VIEWS[view]}")
+            ax.set_title(f"{model}: {VIEWS[view]}")
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=6, loc="lower left")  # the points fall from the upper left
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
+def markdown(rows: list[dict], fits: dict, mfp: dict | None) -> str:
+    """OUT/scaling.md: the runs, and each view's laws with their checks."""
+    fmt = lambda v: "" if v is None else f"{v:.3g}"
+    lines = ["| variant | model | width | passes | seconds | mean of cases 1-4 | in-prior suite (95 %) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["model"], r["width"], r["passes"])):
+        prior = "" if r["in_prior"] is None else f"{r['in_prior']:.3g} ({r['in_prior_lo']:.3g}-{r['in_prior_hi']:.3g})"
+        lines.append(f"| {r['variant']} | {r['model']} | {r['width']} | {r['passes']:,} | {r['seconds']:.0f} | "
+                     f"{fmt(r['cases'])} | {prior} |")
+    lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC) + ".", ""]
+    if mfp:
+        lines += [(f"Exhaustive MFP over the same replicas on the in-prior suite: ResNet50-1's question, "
+                   f"{mfp['ResNet50-1']:.3g} % error."), ""]
+    lines += [("| view | model | width | runs | law | passes to the paper's number | check: the law without the "
+               "largest budget, at it |"), "|---|---|---|---|---|---|---|"]
+    for view, by_model in fits.items():
+        for model, by_width in by_model.items():
+            for width, f in sorted(by_width.items(), key=lambda kv: int(kv[0])):
+                law = f"{f['a']:.3g} x passes^-{f['b']:.2f}" if "b" in f else "none"
+                pred = f"{f['predicted_passes']:.2g}" if f.get("predicted_passes") else "none"
+                h = f.get("holdout")
+                check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
+                         if h else "")
+                lines.append(f"| {VIEWS[view]} | {model} | {width} | {f['runs']} | {law} | {pred} | {check} |")
+    return "\n".join(lines) + "\n"
+
+
+def mfp_in_prior(sources) -> dict | None:
+    """The exhaustive search's step-1 error % on the suite's in-prior factor, from a sweep's
+    OUT/mfp-mismatch.json (oceanloc.sweep), where a source has one: the same samples the networks
+    were scored on (the range models answer inside their interval, which the search is not told, so
+    it has no figure beside them)."""
+    for source in sources:
+        path = Path(source) / "mfp-mismatch.json"
+        if path.is_file():
+            scores = json.loads(path.read_text())["factors"].get(SUITE_FACTOR)
+            if scores:
+                return {"ResNet50-1": METRIC["ResNet50-1"][1](scores["step1_accuracy_percent"]),
+                        "suite": json.loads(path.read_text())["suite"]}
+    return None
+
+
 def scaling(runs, out) -> dict:
-    rows = read_runs(runs)
-    fits = fit(rows)
-    out = Path(out)
+    """`runs`: one source or several (sweep directories, scaling.csv files), all read before OUT is
+    written, so OUT/scaling.csv may be one of them."""
+    sources = [runs] if isinstance(runs, str | Path) else list(runs)
+    rows, reproduced = read_runs(sources)
+    fits = {view: fit(rows, view) for view in VIEWS}
+    mfp = mfp_in_prior(sources)
+    out = check_out_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
-    cols = list(rows[0])
-    lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
+    cell = lambda v: "" if v is None else str(v)
+    lines = [",".join(COLUMNS)] + [",".join(cell(r[c]) for c in COLUMNS) for r in rows]
     write_text(out / "scaling.csv", "\n".join(lines) + "\n")
-    result = {"fits": fits, "paper_passes": paper_passes(), "runs": str(runs)}
+    result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "reproduced": reproduced, "paper_passes": paper_passes(),
+              "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)
-    plot(rows, fits, out / "scaling.png")
+    write_text(out / "scaling.md", markdown(rows, fits, mfp))
+    plot(rows, fits, mfp, out / "scaling.png")
     return result

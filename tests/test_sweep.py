@@ -1,5 +1,6 @@
 """The recipe sweep (oceanloc.sweep): real fits of the tiny dataset, its table, its resume, its bad input."""
 import csv
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -158,21 +159,98 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
             rows.append(f"w{width},ResNet50-2-2-R,1,{int(passes)},1.0,{mae},{mae},{mae},{mae}")
             acc = 100 - 2 * a * passes ** -0.25
             rows.append(f"w{width},ResNet50-1,1,{int(passes)},1.0,{acc},{acc},{acc},{acc}")
+    # a wider width on two budgets only: a law that nothing checks, so train summary keeps width 16's
+    (runs / "configs" / "w32.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 32}}\n")
+    for passes in (1e5, 1e6):
+        rows += [f"w32,ResNet50-2-2-R,1,{int(passes)},1.0" + f",{passes ** -0.5}" * 4,
+                 f"w32,ResNet50-1,1,{int(passes)},1.0" + f",{100 - passes ** -0.25}" * 4]
     (runs / "sweep.csv").write_text("\n".join(rows) + "\n")
     # the same variant names twice: each variant's rows belong to its width
     out = tmp_path / "out"
-    fits = scaling(runs, out)["fits"]
+    result = scaling(runs, out)
+    fits = result["fits"]["cases"]
+    assert result["fits"]["in_prior"] == {} and result["mfp_in_prior"] is None  # not scored on a suite
     f = fits["ResNet50-2-2-R"]["16"]
     assert f["b"] == pytest.approx(0.5) and f["a"] == pytest.approx(20.0)
     assert f["predicted_passes"] == pytest.approx((20.0 / 0.08) ** 2)
     assert fits["ResNet50-1"]["8"]["predicted_passes"] == pytest.approx((80.0 / 2.1) ** 4, rel=1e-6)
     assert (out / "scaling.png").stat().st_size > 20_000 and (out / "scaling.csv").is_file()
     lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
-    assert len(lines) == 2 and all("no GPU rate measured yet" in line for line in lines)
+    assert len(lines) == 2 and all("(mean of cases 1-4)" in line and "no GPU rate measured yet" in line for line in lines)
+    assert all("at width 16 " in line and "3 runs, which predicted its largest budget's" in line for line in lines)
     gpu = tmp_path / "gpu.json"
     gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
     line = next(s for s in predicted_budget(out / "scaling.json", gpu) if "ResNet50-2-2-R" in s)
     assert f"{(20.0 / 0.08) ** 2 / 1e5 / 3600:.3g} GPU-hours at the measured 100,000 samples/s" in line
+    # three budgets: the fit is checked by extrapolation, the law through the two smaller predicting the largest
+    h = f["holdout"]
+    assert (h["passes"], h["fitted_up_to"]) == (10_000_000, 1_000_000)
+    assert h["predicted"] == pytest.approx(20.0 * 1e7 ** -0.5) and h["ratio"] == pytest.approx(1.0)
+    assert f["log_rms"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, capsys):
+    """Budgets trained in another session join the fit through the scaling.csv they wrote; a point in
+    both sources must read the same metric (a rerun reproduces it) and is counted once, the rerun
+    adding its suite scores; one that reads another is refused in one line, before anything is
+    written. A sweep scored on a suite (--mismatch) is fitted on its in-prior factor too, with the
+    intervals (an accuracy's flipped into an error's) and the search's figure on the same samples."""
+    from oceanloc.cli import main
+    from oceanloc.scaling import COLUMNS, scaling
+    earlier, runs = tmp_path / "earlier.csv", tmp_path / "runs"
+    (runs / "configs").mkdir(parents=True)
+    (runs / "configs" / "w16.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 16}}\n")
+    law = {p: 20.0 * p ** -0.5 for p in (10**5, 10**6, 10**7)}
+    earlier.write_text(",".join(COLUMNS) + "\n" + "".join(
+        f"w16-{p},ResNet50-2-2-R,16,{p},1.0,{law[p]!r},,,\n" for p in (10**5, 10**6)))
+    sweep = ["variant,model,steps,samples,seconds,case1,case2,case3,case4,mm:in-prior"]
+    for p in (10**6, 10**7):
+        acc = 100 - 40 * p ** -0.25
+        sweep += [f"w{p},ResNet50-2-2-R,1,{p},1.0,{law[p]!r},{law[p]!r},{law[p]!r},{law[p]!r},{2 * law[p]!r}",
+                  f"w{p},ResNet50-1,1,{p},1.0,{acc},{acc},{acc},{acc},{acc}"]
+        (runs / "configs" / f"w{p}.yaml").write_text((runs / "configs" / "w16.yaml").read_text())
+        for model, scores in (("ResNet50-2-2-R", {"range_mae_km": 2 * law[p], "range_mae_km_ci95": [law[p], 3 * law[p]]}),
+                              ("ResNet50-1", {"step1_accuracy_percent": acc, "step1_accuracy_ci95": [acc - 1, acc + 0.5]})):
+            (runs / f"w{p}" / model).mkdir(parents=True)
+            (runs / f"w{p}" / model / "sweep.json").write_text(json.dumps({"mismatch": {"factors": {"in-prior": scores}}}))
+    (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
+    (runs / "mfp-mismatch.json").write_text(json.dumps({"suite": {"seed": 7}, "factors": {"in-prior": {"step1_accuracy_percent": 93.0}}}))
+    out = tmp_path / "out"
+    result = scaling([earlier, runs], out)
+    f = result["fits"]["cases"]["ResNet50-2-2-R"]["16"]
+    assert f["runs"] == 3 and f["b"] == pytest.approx(0.5) and f["holdout"]["ratio"] == pytest.approx(1.0)
+    assert [(r["passes"], r["width"]) for r in result["reproduced"]] == [(10**6, 16)]
+    prior = result["fits"]["in_prior"]
+    assert prior["ResNet50-2-2-R"]["16"]["runs"] == 2 and prior["ResNet50-2-2-R"]["16"]["a"] == pytest.approx(40.0)
+    assert prior["ResNet50-1"]["16"]["b"] == pytest.approx(0.25) and prior["ResNet50-1"]["16"]["a"] == pytest.approx(40.0)
+    assert result["mfp_in_prior"] == {"ResNet50-1": pytest.approx(7.0), "suite": {"seed": 7}}
+    with open(out / "scaling.csv") as f:
+        table = {(r["model"], int(r["passes"])): r for r in csv.DictReader(f)}
+    assert len(table) == 3 + 2 and table[("ResNet50-2-2-R", 10**5)]["in_prior"] == ""
+    assert float(table[("ResNet50-2-2-R", 10**6)]["in_prior"]) == pytest.approx(0.04)  # the rerun's suite score kept
+    r1 = table[("ResNet50-1", 10**7)]
+    err = 40 * 1e7 ** -0.25
+    assert (float(r1["in_prior_lo"]), float(r1["in_prior"]), float(r1["in_prior_hi"])) == \
+        pytest.approx((err - 0.5, err, err + 1.0))
+    assert (out / "scaling.png").stat().st_size > 40_000  # two rows of panels
+    md = (out / "scaling.md").read_text()
+    assert "| w10000000 | ResNet50-1 | 16 | 10,000,000 | 1 |" in md and "7 % error" in md
+    assert "| in-prior suite | ResNet50-1 | 16 | 2 | 40 x passes^-0.25 |" in md
+    assert "| mean of cases 1-4 | ResNet50-2-2-R | 16 | 3 | 20 x passes^-0.50 | 6.2e+04 | 0.00632 predicted, 0.00632 measured (1.00x) |" in md
+    # the output's own scaling.csv can be a source of the next fit, and gives the same fits
+    again = scaling([out / "scaling.csv"], tmp_path / "again")["fits"]
+    assert again["in_prior"]["ResNet50-1"]["16"]["b"] == pytest.approx(0.25)
+    assert again["cases"]["ResNet50-2-2-R"]["16"]["runs"] == 3
+
+    (runs / "sweep.csv").write_text("\n".join(sweep).replace(repr(law[10**6]), "0.05", 1) + "\n")
+    out = tmp_path / "refused"
+    code = main(["scaling", "--runs", str(earlier), str(runs), "--out", str(out)])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("error: --runs: ") and "width 16 at 1000000" in lines[0]
+    assert not out.exists()
+    earlier.write_text("variant,model,passes,metric\nw16,ResNet50-2-2-R,10,1.0\n")
+    assert main(["scaling", "--runs", str(earlier), "--out", str(out)]) == 2
+    assert "a scaling.csv with the columns" in capsys.readouterr().err and not out.exists()
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.yaml")))

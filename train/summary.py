@@ -15,28 +15,38 @@ SCALING = Path(__file__).resolve().parents[1] / "docs" / "mini" / "scaling" / "s
 GPU_RATE = Path(__file__).resolve().parents[1] / "bench" / "results" / "train_gpu.json"
 
 
+def checked(f: dict) -> str:
+    """How the law did where it was checked: without its largest budget, predicting that budget."""
+    h = f.get("holdout")
+    return f", which predicted its largest budget's {h['measured']:.3g} as {h['predicted']:.3g}" if h else ""
+
+
 def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
     """Lines on the sample passes the scaling curves predict for the paper's numbers and, once a GPU
     rate is measured, the GPU-hours they take."""
     if not Path(scaling).is_file():
         return [f"predicted passes: no scaling curves yet ({scaling}: python -m oceanloc scaling)"]
-    fits = json.loads(Path(scaling).read_text())["fits"]
+    written = json.loads(Path(scaling).read_text())
+    fits, views = written["fits"], written["views"]  # view -> its words, as oceanloc.scaling wrote them
     rate = None
     if Path(gpu).is_file():
         fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
         rate = max((c["samples_per_s"] for c in fitted), default=None)
     lines = []
-    for model, by_width in sorted(fits.items()):
-        done = [(int(w), f) for w, f in by_width.items() if f.get("predicted_passes")]
-        if not done:
-            lines.append(f"predicted passes, {model}: none (no width's metric falls with passes)")
-            continue
-        width, f = max(done)
-        p = f["predicted_passes"]
-        hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
-            f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
-        lines.append(f"predicted passes, {model}: {p:.2g} to reach the paper's {f['target']:g} at the mini's width "
-                     f"{width} on the mini grid (a power law extrapolated from {f['runs']} runs; {scaling}); {hours}")
+    for view, by_model in fits.items():
+        for model, by_width in sorted(by_model.items()):
+            done = [(int(w), f) for w, f in by_width.items() if f.get("predicted_passes")]
+            if not done:
+                lines.append(f"predicted passes, {model} ({views[view]}): none (no width's metric falls with passes)")
+                continue
+            # the best-tested law: the width with the most budgets, ties to the wider
+            width, f = max(done, key=lambda wf: (wf[1]["runs"], wf[0]))
+            p = f["predicted_passes"]
+            hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
+                f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
+            lines.append(f"predicted passes, {model} ({views[view]}): {p:.2g} to reach the paper's {f['target']:g} at "
+                         f"width {width} of the mini's class on the mini grid (a power law extrapolated from "
+                         f"{f['runs']} runs{checked(f)}; {scaling}); {hours}")
     return lines
 
 
