@@ -63,7 +63,14 @@ def paper_targets() -> dict:
 #: environments drawn across the training prior, with 95 % intervals over environments)
 VIEWS = {"cases": "mean of cases 1-4", "in_prior": "in-prior suite"}
 SUITE_FACTOR = "in-prior"
-COLUMNS = ("variant", "model", "width", "passes", "seconds", "cases", "in_prior", "in_prior_lo", "in_prior_hi")
+#: `suite`: the start of the in-prior factor's sha256, so runs scored on two suites are not fitted as one
+COLUMNS = ("variant", "model", "width", "passes", "seconds", "cases", "in_prior", "in_prior_lo", "in_prior_hi", "suite")
+SCORES = COLUMNS[-4:]  # what a scored sweep adds to a run
+
+
+def suite_key(suite: dict) -> str:
+    """What names the in-prior samples of a suite (oceanloc.sweep.suite_id's, as a sweep recorded it)."""
+    return suite["sha256"][SUITE_FACTOR][:16]
 
 
 def suite_metric(model: str, scores: dict) -> tuple[float, float, float]:
@@ -90,13 +97,13 @@ def read_sweep(runs) -> list[dict]:
             continue
         cfg = load_train_config(Path(runs) / "configs" / f"{r['variant']}.yaml")
         cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASE_COLUMNS]))
-        prior = (None,) * 3
+        prior = (None,) * 4
         if r.get(f"mm:{SUITE_FACTOR}"):  # scored on a suite: its intervals are in the model's own result
-            scores = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())
-            prior = suite_metric(r["model"], scores["mismatch"]["factors"][SUITE_FACTOR])
+            scored = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())["mismatch"]
+            prior = (*suite_metric(r["model"], scored["factors"][SUITE_FACTOR]), suite_key(scored["suite"]))
         rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "passes": int(r["samples"]),
                      "seconds": float(r["seconds"]), "cases": float(cases),
-                     **dict(zip(COLUMNS[-3:], prior))})
+                     **dict(zip(SCORES, prior))})
     return rows
 
 
@@ -112,7 +119,8 @@ def read_table(path) -> list[dict]:
         raise ConfigError("--runs", f"{path}: model {bad[0]['model']}", f"runs of {sorted(METRIC)}")
     number = lambda v: float(v) if v else None
     return [{"variant": r["variant"], "model": r["model"], "width": int(r["width"]), "passes": int(r["passes"]),
-             "seconds": float(r["seconds"]), **{c: number(r[c]) for c in COLUMNS[-4:]}} for r in rows]
+             "seconds": float(r["seconds"]), "cases": float(r["cases"]),
+             **{c: number(r[c]) for c in SCORES[:-1]}, "suite": r["suite"] or None} for r in rows]
 
 
 def read_runs(sources) -> tuple[list[dict], list[dict]]:
@@ -132,7 +140,7 @@ def read_runs(sources) -> tuple[list[dict], list[dict]]:
             if all(np.isclose(first[v], r[v], rtol=1e-9, atol=0) for v in both):
                 reproduced.append({"model": r["model"], "width": r["width"], "passes": r["passes"],
                                    **{v: r[v] for v in both}})
-                for c in COLUMNS[-3:]:  # a rerun may add the suite's scores
+                for c in SCORES:  # a rerun may add the suite's scores
                     first[c] = first[c] if first[c] is not None else r[c]
                 continue
             v = next(v for v in both if not np.isclose(first[v], r[v], rtol=1e-9, atol=0))
@@ -141,6 +149,10 @@ def read_runs(sources) -> tuple[list[dict], list[dict]]:
                               "one run per model, width and passes, or reruns that reproduce it")
     if not rows:
         raise ConfigError("--runs", [str(s) for s in sources], f"runs of {sorted(METRIC)}")
+    suites = sorted({r["suite"] for r in rows if r["suite"]})
+    if len(suites) > 1:
+        raise ConfigError("--runs", f"runs scored on {len(suites)} suites ({', '.join(suites)})",
+                          "runs scored on one suite (the in-prior figures of two suites are not one curve)")
     return rows, reproduced
 
 
@@ -253,18 +265,17 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def mfp_in_prior(sources) -> dict | None:
-    """The exhaustive search's step-1 error % on the suite's in-prior factor, from a sweep's
-    OUT/mfp-mismatch.json (oceanloc.sweep), where a source has one: the same samples the networks
-    were scored on (the range models answer inside their interval, which the search is not told, so
-    it has no figure beside them)."""
+def mfp_in_prior(sources, suite: str | None) -> dict | None:
+    """The exhaustive search's step-1 error % on the runs' in-prior samples, from a sweep's
+    OUT/mfp-mismatch.json (oceanloc.sweep) on that suite, where a source has one (the range models
+    answer inside their interval, which the search is not told, so it has no figure beside them)."""
     for source in sources:
         path = Path(source) / "mfp-mismatch.json"
-        if path.is_file():
-            scores = json.loads(path.read_text())["factors"].get(SUITE_FACTOR)
-            if scores:
-                return {"ResNet50-1": METRIC["ResNet50-1"][1](scores["step1_accuracy_percent"]),
-                        "suite": json.loads(path.read_text())["suite"]}
+        if suite and path.is_file():
+            written = json.loads(path.read_text())
+            if SUITE_FACTOR in written["factors"] and suite_key(written["suite"]) == suite:
+                return {"ResNet50-1": METRIC["ResNet50-1"][1](written["factors"][SUITE_FACTOR]["step1_accuracy_percent"]),
+                        "suite": written["suite"]}
     return None
 
 
@@ -274,7 +285,7 @@ def scaling(runs, out) -> dict:
     sources = [runs] if isinstance(runs, str | Path) else list(runs)
     rows, reproduced = read_runs(sources)
     fits = {view: fit(rows, view) for view in VIEWS}
-    mfp = mfp_in_prior(sources)
+    mfp = mfp_in_prior(sources, next((r["suite"] for r in rows if r["suite"]), None))
     out = check_out_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
     cell = lambda v: "" if v is None else str(v)

@@ -201,8 +201,9 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     (runs / "configs").mkdir(parents=True)
     (runs / "configs" / "w16.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 16}}\n")
     law = {p: 20.0 * p ** -0.5 for p in (10**5, 10**6, 10**7)}
+    suite = {"seed": 7, "sha256": {"in-prior": "ab" * 32}}
     earlier.write_text(",".join(COLUMNS) + "\n" + "".join(
-        f"w16-{p},ResNet50-2-2-R,16,{p},1.0,{law[p]!r},,,\n" for p in (10**5, 10**6)))
+        f"w16-{p},ResNet50-2-2-R,16,{p},1.0,{law[p]!r},,,,\n" for p in (10**5, 10**6)))
     sweep = ["variant,model,steps,samples,seconds,case1,case2,case3,case4,mm:in-prior"]
     for p in (10**6, 10**7):
         acc = 100 - 40 * p ** -0.25
@@ -212,9 +213,9 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
         for model, scores in (("ResNet50-2-2-R", {"range_mae_km": 2 * law[p], "range_mae_km_ci95": [law[p], 3 * law[p]]}),
                               ("ResNet50-1", {"step1_accuracy_percent": acc, "step1_accuracy_ci95": [acc - 1, acc + 0.5]})):
             (runs / f"w{p}" / model).mkdir(parents=True)
-            (runs / f"w{p}" / model / "sweep.json").write_text(json.dumps({"mismatch": {"factors": {"in-prior": scores}}}))
+            (runs / f"w{p}" / model / "sweep.json").write_text(json.dumps({"mismatch": {"suite": suite, "factors": {"in-prior": scores}}}))
     (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
-    (runs / "mfp-mismatch.json").write_text(json.dumps({"suite": {"seed": 7}, "factors": {"in-prior": {"step1_accuracy_percent": 93.0}}}))
+    (runs / "mfp-mismatch.json").write_text(json.dumps({"suite": suite, "factors": {"in-prior": {"step1_accuracy_percent": 93.0}}}))
     out = tmp_path / "out"
     result = scaling([earlier, runs], out)
     f = result["fits"]["cases"]["ResNet50-2-2-R"]["16"]
@@ -223,7 +224,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     prior = result["fits"]["in_prior"]
     assert prior["ResNet50-2-2-R"]["16"]["runs"] == 2 and prior["ResNet50-2-2-R"]["16"]["a"] == pytest.approx(40.0)
     assert prior["ResNet50-1"]["16"]["b"] == pytest.approx(0.25) and prior["ResNet50-1"]["16"]["a"] == pytest.approx(40.0)
-    assert result["mfp_in_prior"] == {"ResNet50-1": pytest.approx(7.0), "suite": {"seed": 7}}
+    assert result["mfp_in_prior"] == {"ResNet50-1": pytest.approx(7.0), "suite": suite}
     with open(out / "scaling.csv") as f:
         table = {(r["model"], int(r["passes"])): r for r in csv.DictReader(f)}
     assert len(table) == 3 + 2 and table[("ResNet50-2-2-R", 10**5)]["in_prior"] == ""
@@ -248,6 +249,12 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     lines = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and lines[0].startswith("error: --runs: ") and "width 16 at 1000000" in lines[0]
     assert not out.exists()
+    # runs scored on another suite do not join the fit
+    (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
+    other = tmp_path / "other.csv"
+    other.write_text(",".join(COLUMNS) + f"\nw32,ResNet50-1,32,1000,1.0,10.0,20.0,19.0,21.0,{'cd' * 8}\n")
+    assert main(["scaling", "--runs", str(runs), str(other), "--out", str(out)]) == 2
+    assert "runs scored on 2 suites" in capsys.readouterr().err and not out.exists()
     earlier.write_text("variant,model,passes,metric\nw16,ResNet50-2-2-R,10,1.0\n")
     assert main(["scaling", "--runs", str(earlier), "--out", str(out)]) == 2
     assert "a scaling.csv with the columns" in capsys.readouterr().err and not out.exists()
