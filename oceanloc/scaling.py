@@ -27,6 +27,7 @@ OUT/scaling.md (the runs and the laws, to read) and OUT/scaling.png (a row per v
 from __future__ import annotations
 
 import csv
+import io
 import json
 from pathlib import Path
 
@@ -61,7 +62,7 @@ def paper_targets() -> dict:
 #: environments, so a budget's figure moves with how training happened to treat one of them) and
 #: the in-prior factor of the suite the sweep was scored on (--mismatch: thousands of samples from
 #: environments drawn across the training prior, with 95 % intervals over environments)
-VIEWS = {"cases": "mean of cases 1-4", "in_prior": "in-prior suite"}
+VIEWS = {"in_prior": "in-prior suite", "cases": "mean of cases 1-4"}  # the one to read first
 SUITE_FACTOR = "in-prior"
 #: `suite`: the start of the in-prior factor's sha256, so runs scored on two suites are not fitted as one
 COLUMNS = ("variant", "model", "width", "passes", "seconds", "cases", "in_prior", "in_prior_lo", "in_prior_hi", "suite")
@@ -92,7 +93,9 @@ def read_sweep(runs) -> list[dict]:
         raise ConfigError("--runs", str(runs), "a sweep directory with sweep.csv (python -m oceanloc sweep) "
                                                "or a scaling.csv (python -m oceanloc scaling)")
     rows = []
-    for r in csv.DictReader(open(path)):
+    with open(path) as f:
+        table = list(csv.DictReader(f))
+    for r in table:
         if r["model"] not in METRIC:
             continue
         cfg = load_train_config(Path(runs) / "configs" / f"{r['variant']}.yaml")
@@ -136,6 +139,10 @@ def read_runs(sources) -> tuple[list[dict], list[dict]]:
                 rows.append(r)
                 continue
             first = seen[key]
+            if first["suite"] and r["suite"] and first["suite"] != r["suite"]:
+                raise ConfigError("--runs", f"{r['model']} width {r['width']} at {r['passes']} passes scored on "
+                                  f"suites {first['suite']} and {r['suite']}",
+                                  "runs scored on one suite (the in-prior figures of two suites are not one curve)")
             both = [v for v in VIEWS if first[v] is not None and r[v] is not None]
             if all(np.isclose(first[v], r[v], rtol=1e-9, atol=0) for v in both):
                 reproduced.append({"model": r["model"], "width": r["width"], "passes": r["passes"],
@@ -173,7 +180,9 @@ def fit(rows: list[dict], view: str = "cases") -> dict:
             entry = {"runs": len(pts), "target": targets[model]}
             if len({p for p, _ in pts}) >= 2 and all(m > 0 for _, m in pts):
                 a, b = power_law(pts)
-                entry.update(a=a, b=b, predicted_passes=float((a / targets[model]) ** (1 / b)) if b > 0 else None)
+                # in logs: a law that barely falls predicts passes beyond a float's range
+                log_p = np.log(a / targets[model]) / b if b > 0 else np.inf
+                entry.update(a=a, b=b, predicted_passes=float(np.exp(log_p)) if log_p < 700 else None)
                 if len({p for p, _ in pts}) >= 3:
                     resid = np.log([m for _, m in pts]) - np.log([a * p ** -b for p, _ in pts])
                     (last, measured), rest = pts[-1], [q for q in pts if q[0] < pts[-1][0]]
@@ -207,7 +216,8 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
                 x, y = np.array([r["passes"] for r in runs]), np.array([r[view] for r in runs])
                 color = f"C{i}"
                 if view == "in_prior":
-                    err = np.array([[r[view] - r["in_prior_lo"], r["in_prior_hi"] - r[view]] for r in runs]).T
+                    # a bootstrap interval need not hold its point: clipped, as errorbar refuses a negative length
+                    err = np.clip([[r[view] - r["in_prior_lo"], r["in_prior_hi"] - r[view]] for r in runs], 0, None).T
                     ax.errorbar(x, y, yerr=err, fmt="o", ms=4, capsize=2, color=color, label=f"width {width} (95 %)")
                 else:
                     ax.loglog(x, y, "o", color=color, label=f"width {width}")
@@ -288,9 +298,11 @@ def scaling(runs, out) -> dict:
     mfp = mfp_in_prior(sources, next((r["suite"] for r in rows if r["suite"]), None))
     out = check_out_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
-    cell = lambda v: "" if v is None else str(v)
-    lines = [",".join(COLUMNS)] + [",".join(cell(r[c]) for c in COLUMNS) for r in rows]
-    write_text(out / "scaling.csv", "\n".join(lines) + "\n")
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    w.writerows([["" if r[c] is None else r[c] for c in COLUMNS] for r in rows])
+    write_text(out / "scaling.csv", buf.getvalue())
     result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "reproduced": reproduced, "paper_passes": paper_passes(),
               "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)

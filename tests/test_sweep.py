@@ -146,6 +146,8 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     """A sweep directory written by hand: runs on an exact power law recover it, and the prediction is
     the passes where it meets the paper's number; train summary turns that into GPU-hours once a rate
     is measured."""
+    import matplotlib.pyplot as plt
+
     from oceanloc.scaling import scaling
     from train.summary import predicted_budget
     runs = tmp_path / "runs"
@@ -155,7 +157,8 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
         (runs / "configs" / f"w{width}.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: {width}}}\n")
         a = 40.0 if width == 8 else 20.0
         for passes in (1e5, 1e6, 1e7):
-            mae = a * passes ** -0.5
+            # width 8's largest range budget lands 1.5x above its law: the check must see it
+            mae = a * passes ** -0.5 * (1.5 if (width, passes) == (8, 1e7) else 1.0)
             rows.append(f"w{width},ResNet50-2-2-R,1,{int(passes)},1.0,{mae},{mae},{mae},{mae}")
             acc = 100 - 2 * a * passes ** -0.25
             rows.append(f"w{width},ResNet50-1,1,{int(passes)},1.0,{acc},{acc},{acc},{acc}")
@@ -174,10 +177,10 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     assert f["b"] == pytest.approx(0.5) and f["a"] == pytest.approx(20.0)
     assert f["predicted_passes"] == pytest.approx((20.0 / 0.08) ** 2)
     assert fits["ResNet50-1"]["8"]["predicted_passes"] == pytest.approx((80.0 / 2.1) ** 4, rel=1e-6)
-    assert (out / "scaling.png").stat().st_size > 20_000 and (out / "scaling.csv").is_file()
+    assert plt.imread(out / "scaling.png").shape[0] == 570 and (out / "scaling.csv").is_file()  # one row: the cases
     lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
     assert len(lines) == 2 and all("(mean of cases 1-4)" in line and "no GPU rate measured yet" in line for line in lines)
-    assert all("at width 16 " in line and "3 runs, which predicted its largest budget's" in line for line in lines)
+    assert all("at width 16 " in line and "3 runs; its check held: without its largest budget" in line for line in lines)
     gpu = tmp_path / "gpu.json"
     gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
     line = next(s for s in predicted_budget(out / "scaling.json", gpu) if "ResNet50-2-2-R" in s)
@@ -187,6 +190,10 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     assert (h["passes"], h["fitted_up_to"]) == (10_000_000, 1_000_000)
     assert h["predicted"] == pytest.approx(20.0 * 1e7 ** -0.5) and h["ratio"] == pytest.approx(1.0)
     assert f["log_rms"] == pytest.approx(0.0, abs=1e-9)
+    h = fits["ResNet50-2-2-R"]["8"]["holdout"]  # fitted on the two exact budgets, so it misses the third by 1.5x
+    assert h["predicted"] == pytest.approx(40.0 * 1e7 ** -0.5) and h["ratio"] == pytest.approx(1.5)
+    # least squares over three equally spaced log budgets, the last off by ln 1.5: residuals ln 1.5 x (1, -2, 1) / 6
+    assert fits["ResNet50-2-2-R"]["8"]["log_rms"] == pytest.approx(np.log(1.5) / np.sqrt(18))
 
 
 def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, capsys):
@@ -195,6 +202,8 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     adding its suite scores; one that reads another is refused in one line, before anything is
     written. A sweep scored on a suite (--mismatch) is fitted on its in-prior factor too, with the
     intervals (an accuracy's flipped into an error's) and the search's figure on the same samples."""
+    import matplotlib.pyplot as plt
+
     from oceanloc.cli import main
     from oceanloc.scaling import COLUMNS, scaling
     earlier, runs = tmp_path / "earlier.csv", tmp_path / "runs"
@@ -233,7 +242,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     err = 40 * 1e7 ** -0.25
     assert (float(r1["in_prior_lo"]), float(r1["in_prior"]), float(r1["in_prior_hi"])) == \
         pytest.approx((err - 0.5, err, err + 1.0))
-    assert (out / "scaling.png").stat().st_size > 40_000  # two rows of panels
+    assert plt.imread(out / "scaling.png").shape[0] == 1140  # two rows of panels: the suite's and the cases'
     md = (out / "scaling.md").read_text()
     assert "| w10000000 | ResNet50-1 | 16 | 10,000,000 | 1 |" in md and "7 % error" in md
     assert "| in-prior suite | ResNet50-1 | 16 | 2 | 40 x passes^-0.25 |" in md
@@ -255,6 +264,13 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     other.write_text(",".join(COLUMNS) + f"\nw32,ResNet50-1,32,1000,1.0,10.0,20.0,19.0,21.0,{'cd' * 8}\n")
     assert main(["scaling", "--runs", str(runs), str(other), "--out", str(out)]) == 2
     assert "runs scored on 2 suites" in capsys.readouterr().err and not out.exists()
+    # nor does a point given twice from two suites, nor one whose suite figures disagree
+    other.write_text(",".join(COLUMNS) + f"\nw16,ResNet50-1,16,{10**6},1.0,{100 - (100 - 40 * 1e6 ** -0.25)!r},1.0,0.5,1.5,")
+    for suite_cell, wanted in ((f"{'cd' * 8}", "scored on suites"), ("ab" * 8, "(in-prior suite)")):
+        other.write_text(other.read_text().rsplit(",", 1)[0] + f",{suite_cell}\n")
+        assert main(["scaling", "--runs", str(runs), str(other), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert wanted in err and "ResNet50-1 width 16 at 1000000 passes" in err and not out.exists(), err
     earlier.write_text("variant,model,passes,metric\nw16,ResNet50-2-2-R,10,1.0\n")
     assert main(["scaling", "--runs", str(earlier), "--out", str(out)]) == 2
     assert "a scaling.csv with the columns" in capsys.readouterr().err and not out.exists()

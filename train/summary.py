@@ -15,10 +15,18 @@ SCALING = Path(__file__).resolve().parents[1] / "docs" / "mini" / "scaling" / "s
 GPU_RATE = Path(__file__).resolve().parents[1] / "bench" / "results" / "train_gpu.json"
 
 
+#: a law whose check (its largest budget predicted without it) lands outside this ratio is shown as failed
+CHECK_RATIO = (0.8, 1.25)
+
+
 def checked(f: dict) -> str:
-    """How the law did where it was checked: without its largest budget, predicting that budget."""
+    """How the law did where it was checked: fitted without its largest budget, predicting it."""
     h = f.get("holdout")
-    return f", which predicted its largest budget's {h['measured']:.3g} as {h['predicted']:.3g}" if h else ""
+    if not h:
+        return ", unchecked (two budgets fix the line)"
+    verdict = "held" if CHECK_RATIO[0] <= h["ratio"] <= CHECK_RATIO[1] else "failed (not to be relied on)"
+    return (f"; its check {verdict}: without its largest budget it predicted {h['predicted']:.3g} there, "
+            f"measured {h['measured']:.3g}")
 
 
 def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
@@ -27,7 +35,7 @@ def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
     if not Path(scaling).is_file():
         return [f"predicted passes: no scaling curves yet ({scaling}: python -m oceanloc scaling)"]
     written = json.loads(Path(scaling).read_text())
-    fits, views = written["fits"], written["views"]  # view -> its words, as oceanloc.scaling wrote them
+    fits, views = written["fits"], written.get("views", {})  # view -> its words, in the order to read them
     rate = None
     if Path(gpu).is_file():
         fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
@@ -37,14 +45,14 @@ def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
         for model, by_width in sorted(by_model.items()):
             done = [(int(w), f) for w, f in by_width.items() if f.get("predicted_passes")]
             if not done:
-                lines.append(f"predicted passes, {model} ({views[view]}): none (no width's metric falls with passes)")
+                lines.append(f"predicted passes, {model} ({views.get(view, view)}): none (no width's metric falls with passes)")
                 continue
             # the best-tested law: the width with the most budgets, ties to the wider
             width, f = max(done, key=lambda wf: (wf[1]["runs"], wf[0]))
             p = f["predicted_passes"]
             hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
                 f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
-            lines.append(f"predicted passes, {model} ({views[view]}): {p:.2g} to reach the paper's {f['target']:g} at "
+            lines.append(f"predicted passes, {model} ({views.get(view, view)}): {p:.2g} to reach the paper's {f['target']:g} at "
                          f"width {width} of the mini's class on the mini grid (a power law extrapolated from "
                          f"{f['runs']} runs{checked(f)}; {scaling}); {hours}")
     return lines

@@ -2,8 +2,8 @@
 # class (layers [1, 1, 1, 1]) and two to four budgets each (width 32 is 4x the arithmetic per
 # sample), every run its own full warm-up and cosine schedule (not points along one run), the mini
 # recipe otherwise (configs/train/mini.yaml). Scored on the paper's cases and on an in-prior suite
-# of its own (docs/mini/README.md, section 3, has the commands); about 2 h 10 min of both cores on a
-# 2-core Zen 3 EPYC in fp32. The next budgets, when the CPU-hours are there: w8-b4 (interval 0.12,
+# of its own (docs/mini/README.md, section 3, has the commands); about 2 h of both cores on a 2-core
+# Zen 3 EPYC in fp32. The next budgets, when the CPU-hours are there: w8-b4 (interval 0.12,
 # range 0.2), w32-b3 (0.06, 0.1), w16-b5 (0.24, 0.4).
 config: mini
 models: [ResNet50-1, ResNet50-2-2-R]
