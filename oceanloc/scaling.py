@@ -242,7 +242,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
             ax.set_ylabel(f"{METRIC[model][0]}, {VIEWS[view]}")
             ax.set_title(f"{model}: {VIEWS[view]}")
             ax.grid(alpha=0.3, which="both")
-            ax.legend(fontsize=6, loc="lower left")  # the points fall from the upper left
+            ax.legend(fontsize=6, loc="lower left", framealpha=0.5)  # the points fall from the upper left
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
