@@ -206,6 +206,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
 
     from oceanloc.cli import main
     from oceanloc.scaling import COLUMNS, scaling
+    from train.summary import predicted_budget
     earlier, runs = tmp_path / "earlier.csv", tmp_path / "runs"
     (runs / "configs").mkdir(parents=True)
     (runs / "configs" / "w16.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 16}}\n")
@@ -243,6 +244,10 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     assert (float(r1["in_prior_lo"]), float(r1["in_prior"]), float(r1["in_prior_hi"])) == \
         pytest.approx((err - 0.5, err, err + 1.0))
     assert plt.imread(out / "scaling.png").shape[0] == 1140  # two rows of panels: the suite's and the cases'
+    # train summary: a line a model, from the first view whose law held its check, else the first view
+    r1, r2 = predicted_budget(out / "scaling.json", tmp_path / "none.json")
+    assert r1.startswith("predicted passes, ResNet50-1 (in-prior suite): ") and "unchecked" in r1
+    assert r2.startswith("predicted passes, ResNet50-2-2-R (mean of cases 1-4): ") and "its check held" in r2
     md = (out / "scaling.md").read_text()
     assert "| w10000000 | ResNet50-1 | 16 | 10,000,000 | 1 |" in md and "7 % error" in md
     assert "| in-prior suite | ResNet50-1 | 16 | 2 | 40 x passes^-0.25 |" in md

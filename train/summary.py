@@ -19,19 +19,24 @@ GPU_RATE = Path(__file__).resolve().parents[1] / "bench" / "results" / "train_gp
 CHECK_RATIO = (0.8, 1.25)
 
 
+def held(f: dict) -> bool:
+    """Whether a law held its check: fitted without its largest budget, it predicted that budget."""
+    return "holdout" in f and CHECK_RATIO[0] <= f["holdout"]["ratio"] <= CHECK_RATIO[1]
+
+
 def checked(f: dict) -> str:
-    """How the law did where it was checked: fitted without its largest budget, predicting it."""
     h = f.get("holdout")
     if not h:
         return ", unchecked (two budgets fix the line)"
-    verdict = "held" if CHECK_RATIO[0] <= h["ratio"] <= CHECK_RATIO[1] else "failed (not to be relied on)"
-    return (f"; its check {verdict}: without its largest budget it predicted {h['predicted']:.3g} there, "
-            f"measured {h['measured']:.3g}")
+    return (f"; its check {'held' if held(f) else 'failed (not to be relied on)'}: without its largest budget "
+            f"it predicted {h['predicted']:.3g} there, measured {h['measured']:.3g}")
 
 
 def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
-    """Lines on the sample passes the scaling curves predict for the paper's numbers and, once a GPU
-    rate is measured, the GPU-hours they take."""
+    """A line per model on the sample passes the scaling curves predict for the paper's numbers and,
+    once a GPU rate is measured, the GPU-hours they take: from the best-tested width (the most
+    budgets, ties to the wider) of the first view (in the order the curves list them) whose law held
+    its check, else of the first view with a prediction."""
     if not Path(scaling).is_file():
         return [f"predicted passes: no scaling curves yet ({scaling}: python -m oceanloc scaling)"]
     written = json.loads(Path(scaling).read_text())
@@ -41,20 +46,22 @@ def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
         fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
         rate = max((c["samples_per_s"] for c in fitted), default=None)
     lines = []
-    for view, by_model in fits.items():
-        for model, by_width in sorted(by_model.items()):
-            done = [(int(w), f) for w, f in by_width.items() if f.get("predicted_passes")]
-            if not done:
-                lines.append(f"predicted passes, {model} ({views.get(view, view)}): none (no width's metric falls with passes)")
-                continue
-            # the best-tested law: the width with the most budgets, ties to the wider
-            width, f = max(done, key=lambda wf: (wf[1]["runs"], wf[0]))
-            p = f["predicted_passes"]
-            hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
-                f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
-            lines.append(f"predicted passes, {model} ({views.get(view, view)}): {p:.2g} to reach the paper's {f['target']:g} at "
-                         f"width {width} of the mini's class on the mini grid (a power law extrapolated from "
-                         f"{f['runs']} runs{checked(f)}; {scaling}); {hours}")
+    for model in sorted({m for by_model in fits.values() for m in by_model}):
+        best = []  # (view, width, law): each view's best-tested law with a prediction
+        for view, by_model in fits.items():
+            done = [(int(w), f) for w, f in by_model.get(model, {}).items() if f.get("predicted_passes")]
+            if done:
+                best.append((view, *max(done, key=lambda wf: (wf[1]["runs"], wf[0]))))
+        if not best:
+            lines.append(f"predicted passes, {model}: none (no width's metric falls with passes)")
+            continue
+        view, width, f = next((b for b in best if held(b[2])), best[0])
+        p = f["predicted_passes"]
+        hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
+            f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
+        lines.append(f"predicted passes, {model} ({views.get(view, view)}): {p:.2g} to reach the paper's {f['target']:g} "
+                     f"at width {width} of the mini's class on the mini grid (a power law extrapolated from "
+                     f"{f['runs']} runs{checked(f)}; {scaling}); {hours}")
     return lines
 
 
