@@ -187,10 +187,11 @@ def fit(rows: list[dict], view: str = "cases") -> dict:
                     resid = np.log([m for _, m in pts]) - np.log([a * p ** -b for p, _ in pts])
                     (last, measured), rest = pts[-1], [q for q in pts if q[0] < pts[-1][0]]
                     ha, hb = power_law(rest)
+                    predicted = ha * last ** -hb
                     entry.update(log_rms=float(np.sqrt(np.mean(resid ** 2))),
                                  holdout={"passes": last, "fitted_up_to": rest[-1][0], "a": ha, "b": hb,
-                                          "predicted": ha * last ** -hb,
-                                          "measured": measured, "ratio": measured / (ha * last ** -hb)})
+                                          "predicted": predicted, "measured": measured,
+                                          "ratio": measured / predicted})
             fits.setdefault(model, {})[str(width)] = entry
     return fits
 
