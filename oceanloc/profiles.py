@@ -44,8 +44,10 @@ def read_runs(runs: dict, model: str) -> dict:
     for label, folder in runs.items():
         folder = Path(folder)
         found = sorted(folder.glob(f"*/{model}/sweep.json"))
-        if not found:
-            raise ConfigError("--runs", f"{label}={folder}", f"a sweep directory with a trained {model}")
+        if len(found) != 1:  # a run is one variant: which of several would be a silent choice
+            raise ConfigError("--runs", f"{label}={folder}",
+                              f"a sweep directory with one trained {model} (found "
+                              f"{', '.join(f.parent.parent.name for f in found) or 'none'}; sweep each variant to its own --out)")
         row = json.loads(found[0].read_text())
         mfp = folder / MFP_RESULT
         if "mismatch" not in row or not mfp.is_file():

@@ -122,6 +122,11 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={tmp_path / 'other'}",
                           "--mismatch", str(tiny_suite), "--out", str(tmp_path / "q")], cwd=ROOT, capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stderr.startswith("error: --runs:") and not (tmp_path / "q").exists()
+    import shutil  # a sweep of two variants is two runs: reading either one alone would be a silent choice
+    shutil.copytree(out / "base", out / "later")
+    bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={out}",
+                          "--mismatch", str(tiny_suite), "--out", str(tmp_path / "q")], cwd=ROOT, capture_output=True, text=True)
+    assert bad.returncode == 2 and "found base, later" in bad.stderr and not (tmp_path / "q").exists(), bad.stderr
 
 
 @pytest.mark.parametrize("variants, models, field", [
