@@ -39,6 +39,7 @@ def read_runs(runs: dict, model: str) -> dict:
     prior or None}. Two sweeps on one dataset searched the same replicas: their searches are one
     method, listed once."""
     from datagen.dataset.manifest import dataset_id, read_dataset
+    from infer.paper import CASES
     from oceanloc.sweep import MFP_RESULT
     out = {}
     for label, folder in runs.items():
@@ -59,7 +60,8 @@ def read_runs(runs: dict, model: str) -> dict:
         first = next((k for k, r in out.items() if r["dataset"] == data), label)
         out[label] = {"variant": found[0].parent.parent.name, "suite": row["mismatch"]["suite"],
                       "networks": row["mismatch"]["factors"], "mfp": mfp["factors"], "dataset": data,
-                      "search": first, "prior": read_dataset(mfp["data"]).get("ssp_prior")}
+                      "search": first, "prior": read_dataset(mfp["data"]).get("ssp_prior"),
+                      "cases": {c: row[c] for c in CASES if c in row}, "case_metric": row.get("test")}
     suites = {json.dumps(r["suite"], sort_keys=True) for r in out.values()}
     if len(suites) != 1:
         raise ConfigError("--runs", list(runs), "sweeps scored on one and the same suite")
@@ -128,7 +130,9 @@ def compare(runs: dict, suite_dir, out, model: str = "ResNet50-1") -> dict:
         raise ConfigError("--mismatch", str(suite_dir), "the suite the sweeps were scored on")
     m = {"model": model, "suite": str(suite_dir), "runs": {k: str(v) for k, v in runs.items()}, "table": {},
          "strength": {}, "priors": {k: r["prior"] for k, r in results.items()},
-         "searches": {k: r["search"] for k, r in results.items()}}
+         "searches": {k: r["search"] for k, r in results.items()},
+         "cases": {k: r["cases"] for k, r in results.items()},  # the paper's tests: isovelocity water
+         "case_metric": next(iter(results.values()))["case_metric"]}
     for name in factors:
         m["table"][name] = {f"{label} {method}": {**{k: v for k, v in r[method][name].items()
                                                      if not isinstance(v, list) or k.endswith("_ci95")},
@@ -178,6 +182,13 @@ def markdown(m: dict) -> str:
             lines.append(f"| {name} | " + " | ".join(
                 f"{row[k]['points']:+.1f} ({row[k]['ci95'][0]:+.1f} to {row[k]['ci95'][1]:+.1f})" if k in row else ""
                 for k in pairs) + " |")
+    if any(m["cases"].values()):
+        cases = list(dict.fromkeys(c for v in m["cases"].values() for c in v))
+        fmt = ".1f" if m["case_metric"].endswith("_percent") else ".2f"
+        lines += ["", f"{m['model']} alone on the paper's cases 1-4, isovelocity water ({m['case_metric']}):",
+                  "", "| run | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
+        lines += [f"| {label} | " + " | ".join(f"{v[c]:{fmt}}" if c in v else "" for c in cases) + " |"
+                  for label, v in m["cases"].items() if v]
     return "\n".join(lines) + "\n"
 
 

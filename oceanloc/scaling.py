@@ -100,14 +100,44 @@ def read_sweep(runs) -> list[dict]:
             continue
         cfg = load_train_config(Path(runs) / "configs" / f"{r['variant']}.yaml")
         cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASE_COLUMNS]))
-        prior = (None,) * 4
+        prior, scores = (None,) * 4, None
         if r.get(f"mm:{SUITE_FACTOR}"):  # scored on a suite: its intervals are in the model's own result
             scored = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())["mismatch"]
-            prior = (*suite_metric(r["model"], scored["factors"][SUITE_FACTOR]), suite_key(scored["suite"]))
+            scores = scored["factors"][SUITE_FACTOR]
+            prior = (*suite_metric(r["model"], scores), suite_key(scored["suite"]))
         rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "passes": int(r["samples"]),
                      "seconds": float(r["seconds"]), "cases": float(cases),
-                     **dict(zip(SCORES, prior))})
+                     **dict(zip(SCORES, prior)), "per_sample": per_sample(r["model"], scores)})
     return rows
+
+
+def per_sample(model: str, scores: dict | None) -> dict | None:
+    """A suite-scored run's metric sample by sample, as it is fitted (ResNet50-1's error in points,
+    the range model's absolute error in km), with each sample's environment: what pairs two runs."""
+    if not scores or "env" not in scores:
+        return None
+    v = (100.0 * (1.0 - np.asarray(scores["correct"], float)) if model == "ResNet50-1"
+         else np.abs(np.asarray(scores["error"], float)))
+    return {"metric": v, "env": list(scores["env"])}
+
+
+def last_step(rows: list[dict]) -> dict:
+    """model -> width -> the in-prior metric's change from the second-largest budget to the largest,
+    paired on the same suite samples with its 95 % interval over environments: whether the last
+    budget still bought anything, told apart from the suite's sampling (a law's check reads points)."""
+    from infer.evaluate import mean_interval
+    out = {}
+    for model in sorted({r["model"] for r in rows}):
+        for width in sorted({r["width"] for r in rows if r["model"] == model}):
+            runs = sorted((r for r in rows if r["model"] == model and r["width"] == width and r.get("per_sample")),
+                          key=lambda r: r["passes"])
+            if len(runs) < 2 or runs[-2]["per_sample"]["env"] != runs[-1]["per_sample"]["env"]:
+                continue
+            d = runs[-1]["per_sample"]["metric"] - runs[-2]["per_sample"]["metric"]
+            out.setdefault(model, {})[str(width)] = {
+                "passes": [runs[-2]["passes"], runs[-1]["passes"]], "difference": float(d.mean()),
+                "ci95": mean_interval(d, groups=runs[-1]["per_sample"]["env"])}
+    return out
 
 
 def read_table(path) -> list[dict]:
@@ -123,7 +153,7 @@ def read_table(path) -> list[dict]:
     number = lambda v: float(v) if v else None
     return [{"variant": r["variant"], "model": r["model"], "width": int(r["width"]), "passes": int(r["passes"]),
              "seconds": float(r["seconds"]), "cases": float(r["cases"]),
-             **{c: number(r[c]) for c in SCORES[:-1]}, "suite": r["suite"] or None} for r in rows]
+             **{c: number(r[c]) for c in SCORES[:-1]}, "suite": r["suite"] or None, "per_sample": None} for r in rows]
 
 
 def read_runs(sources) -> tuple[list[dict], list[dict]]:
@@ -147,7 +177,7 @@ def read_runs(sources) -> tuple[list[dict], list[dict]]:
             if all(np.isclose(first[v], r[v], rtol=1e-9, atol=0) for v in both):
                 reproduced.append({"model": r["model"], "width": r["width"], "passes": r["passes"],
                                    **{v: r[v] for v in both}})
-                for c in SCORES:  # a rerun may add the suite's scores
+                for c in (*SCORES, "per_sample"):  # a rerun may add the suite's scores
                     first[c] = first[c] if first[c] is not None else r[c]
                 continue
             v = next(v for v in both if not np.isclose(first[v], r[v], rtol=1e-9, atol=0))
@@ -249,7 +279,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(rows: list[dict], fits: dict, mfp: dict | None) -> str:
+def markdown(rows: list[dict], fits: dict, mfp: dict | None, steps: dict) -> str:
     """OUT/scaling.md: the runs, and each view's laws with their checks."""
     fmt = lambda v: "" if v is None else f"{v:.3g}"
     lines = ["| variant | model | width | passes | seconds | mean of cases 1-4 | in-prior suite (95 %) |",
@@ -261,7 +291,7 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None) -> str:
     lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC) + ".", ""]
     if mfp:
         lines += [(f"Exhaustive MFP over the same replicas on the in-prior suite: ResNet50-1's question, "
-                   f"{mfp['ResNet50-1']:.3g} % error."), ""]
+                   f"{mfp['ResNet50-1']:.3g} % error ({mfp['ResNet50-1_ci95'][0]:.3g}-{mfp['ResNet50-1_ci95'][1]:.3g})."), ""]
     lines += [("| view | model | width | runs | law | passes to the paper's number | check: the law without the "
                "largest budget, at it |"), "|---|---|---|---|---|---|---|"]
     for view, by_model in fits.items():
@@ -273,6 +303,13 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None) -> str:
                 check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
                          if h else "")
                 lines.append(f"| {VIEWS[view]} | {model} | {width} | {f['runs']} | {law} | {pred} | {check} |")
+    if steps:
+        lines += ["", ("The in-prior suite's last budget, paired on the same samples (largest minus the one before; "
+                       "95 % interval, environments resampled; < 0 is better):"), "",
+                  "| model | width | passes | change in the metric |", "|---|---|---|---|"]
+        lines += [f"| {model} | {width} | {s['passes'][0]:,} to {s['passes'][1]:,} | {s['difference']:+.3g} "
+                  f"({s['ci95'][0]:+.3g} to {s['ci95'][1]:+.3g}) |"
+                  for model, by_width in steps.items() for width, s in sorted(by_width.items(), key=lambda kv: int(kv[0]))]
     return "\n".join(lines) + "\n"
 
 
@@ -285,8 +322,8 @@ def mfp_in_prior(sources, suite: str | None) -> dict | None:
         if suite and path.is_file():
             written = json.loads(path.read_text())
             if SUITE_FACTOR in written["factors"] and suite_key(written["suite"]) == suite:
-                return {"ResNet50-1": METRIC["ResNet50-1"][1](written["factors"][SUITE_FACTOR]["step1_accuracy_percent"]),
-                        "suite": written["suite"]}
+                error, lo, hi = suite_metric("ResNet50-1", written["factors"][SUITE_FACTOR])
+                return {"ResNet50-1": error, "ResNet50-1_ci95": [lo, hi], "suite": written["suite"]}
     return None
 
 
@@ -304,9 +341,10 @@ def scaling(runs, out) -> dict:
     w.writerow(COLUMNS)
     w.writerows([["" if r[c] is None else r[c] for c in COLUMNS] for r in rows])
     write_text(out / "scaling.csv", buf.getvalue())
-    result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "reproduced": reproduced, "paper_passes": paper_passes(),
-              "runs": [str(s) for s in sources]}
+    steps = last_step(rows)
+    result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "last_step": steps, "reproduced": reproduced,
+              "paper_passes": paper_passes(), "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)
-    write_text(out / "scaling.md", markdown(rows, fits, mfp))
+    write_text(out / "scaling.md", markdown(rows, fits, mfp, steps))
     plot(rows, fits, mfp, out / "scaling.png")
     return result

@@ -118,6 +118,10 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     assert m["paired"]["ssp-summer"]["again networks - mfp"] == against  # the same search, not one of its own
     assert "again - iso mfp" not in m["paired"]["ssp-summer"]  # no search is paired with itself
     assert "| ssp-summer | 64 |" in (tmp_path / "p" / "profiles.md").read_text()
+    row = json.loads((out / "base" / "ResNet50-1" / "sweep.json").read_text())  # the paper's cases, beside the suite
+    assert m["cases"]["again"] == {c: row[c] for c in ("case1", "case2", "case3", "case4")}
+    assert m["case_metric"] == "step1_accuracy_percent" and f"| iso | {row['case1']:.1f} | {row['case2']:.1f} |" in (
+        tmp_path / "p" / "profiles.md").read_text()
     assert (tmp_path / "p" / "profiles.png").stat().st_size > 20_000
     bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={tmp_path / 'other'}",
                           "--mismatch", str(tiny_suite), "--out", str(tmp_path / "q")], cwd=ROOT, capture_output=True, text=True)
@@ -225,12 +229,18 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
         sweep += [f"w{p},ResNet50-2-2-R,1,{p},1.0,{law[p]!r},{law[p]!r},{law[p]!r},{law[p]!r},{2 * law[p]!r}",
                   f"w{p},ResNet50-1,1,{p},1.0,{acc},{acc},{acc},{acc},{acc}"]
         (runs / "configs" / f"w{p}.yaml").write_text((runs / "configs" / "w16.yaml").read_text())
-        for model, scores in (("ResNet50-2-2-R", {"range_mae_km": 2 * law[p], "range_mae_km_ci95": [law[p], 3 * law[p]]}),
-                              ("ResNet50-1", {"step1_accuracy_percent": acc, "step1_accuracy_ci95": [acc - 1, acc + 0.5]})):
+        # sample by sample (what pairs the two budgets): eight samples of four environments
+        env, k = [0, 0, 1, 1, 2, 2, 3, 3], p == 10**7
+        correct = [1, 1, 1, 0, 1, 1, 1, 1] if k else [1, 0, 1, 0, 0, 1, 0, 0]  # 5 samples wrong, then 1
+        error = [0.1, -0.2, 0.3, 0.0, -0.1, 0.1, 0.2, -0.3] if k else [0.4, -0.2, 0.3, 0.5, -0.1, 0.1, 0.6, -0.3]
+        for model, scores in (("ResNet50-2-2-R", {"range_mae_km": 2 * law[p], "range_mae_km_ci95": [law[p], 3 * law[p]],
+                                                  "env": env, "error": error}),
+                              ("ResNet50-1", {"step1_accuracy_percent": acc, "step1_accuracy_ci95": [acc - 1, acc + 0.5],
+                                              "env": env, "correct": correct})):
             (runs / f"w{p}" / model).mkdir(parents=True)
             (runs / f"w{p}" / model / "sweep.json").write_text(json.dumps({"mismatch": {"suite": suite, "factors": {"in-prior": scores}}}))
     (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
-    (runs / "mfp-mismatch.json").write_text(json.dumps({"suite": suite, "factors": {"in-prior": {"step1_accuracy_percent": 93.0}}}))
+    (runs / "mfp-mismatch.json").write_text(json.dumps({"suite": suite, "factors": {"in-prior": {"step1_accuracy_percent": 93.0, "step1_accuracy_ci95": [92.0, 94.5]}}}))
     out = tmp_path / "out"
     result = scaling([earlier, runs], out)
     f = result["fits"]["cases"]["ResNet50-2-2-R"]["16"]
@@ -239,7 +249,14 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     prior = result["fits"]["in_prior"]
     assert prior["ResNet50-2-2-R"]["16"]["runs"] == 2 and prior["ResNet50-2-2-R"]["16"]["a"] == pytest.approx(40.0)
     assert prior["ResNet50-1"]["16"]["b"] == pytest.approx(0.25) and prior["ResNet50-1"]["16"]["a"] == pytest.approx(40.0)
-    assert result["mfp_in_prior"] == {"ResNet50-1": pytest.approx(7.0), "suite": suite}
+    assert result["mfp_in_prior"] == {"ResNet50-1": pytest.approx(7.0), "ResNet50-1_ci95": pytest.approx([5.5, 8.0]),
+                                      "suite": suite}  # an error: the accuracy's interval flipped
+    step = result["last_step"]  # the largest budget against the one before, on the same samples
+    assert step["ResNet50-1"]["16"]["passes"] == [10**6, 10**7] and step["ResNet50-1"]["16"]["difference"] == -50.0
+    lo, hi = step["ResNet50-1"]["16"]["ci95"]  # over the 4 environments' mean changes: -50, 0, -50, -100
+    assert lo < -100.0 and 0.0 < hi  # so few environments cannot tell it from no change
+    assert step["ResNet50-2-2-R"]["16"]["difference"] == pytest.approx((1.3 - 2.5) / 8)  # the rerun's samples kept
+    assert "| ResNet50-1 | 16 | 1,000,000 to 10,000,000 | -50 (" in (out / "scaling.md").read_text()
     with open(out / "scaling.csv") as f:
         table = {(r["model"], int(r["passes"])): r for r in csv.DictReader(f)}
     assert len(table) == 3 + 2 and table[("ResNet50-2-2-R", 10**5)]["in_prior"] == ""
