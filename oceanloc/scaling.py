@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import json
 from pathlib import Path
 
@@ -121,22 +122,34 @@ def per_sample(model: str, scores: dict | None) -> dict | None:
     return {"metric": v, "env": list(scores["env"])}
 
 
-def last_step(rows: list[dict]) -> dict:
-    """model -> width -> the in-prior metric's change from the second-largest budget to the largest,
-    paired on the same suite samples with its 95 % interval over environments: whether the last
-    budget still bought anything, told apart from the suite's sampling (a law's check reads points)."""
+def paired(later: dict, before: dict) -> dict | None:
+    """later's in-prior metric minus before's, sample by sample on the same suite samples, with its 95 %
+    interval over environments (< 0: later is better); None where either was not scored sample by sample."""
     from infer.evaluate import mean_interval
-    out = {}
+    if not later.get("per_sample") or not before.get("per_sample") or later["per_sample"]["env"] != before["per_sample"]["env"]:
+        return None
+    d = later["per_sample"]["metric"] - before["per_sample"]["metric"]
+    return {"difference": float(d.mean()), "ci95": mean_interval(d, groups=later["per_sample"]["env"])}
+
+
+def steps(rows: list[dict]) -> dict:
+    """The in-prior metric's paired changes that the laws' points alone cannot tell apart from the
+    suite's sampling: `budget`, model -> width -> the largest budget against the one before (did
+    the last budget still buy anything?); `width`, model -> passes -> each width against the next
+    narrower one at the same passes."""
+    out = {"budget": {}, "width": {}}
     for model in sorted({r["model"] for r in rows}):
-        for width in sorted({r["width"] for r in rows if r["model"] == model}):
-            runs = sorted((r for r in rows if r["model"] == model and r["width"] == width and r.get("per_sample")),
-                          key=lambda r: r["passes"])
-            if len(runs) < 2 or runs[-2]["per_sample"]["env"] != runs[-1]["per_sample"]["env"]:
-                continue
-            d = runs[-1]["per_sample"]["metric"] - runs[-2]["per_sample"]["metric"]
-            out.setdefault(model, {})[str(width)] = {
-                "passes": [runs[-2]["passes"], runs[-1]["passes"]], "difference": float(d.mean()),
-                "ci95": mean_interval(d, groups=runs[-1]["per_sample"]["env"])}
+        mine = [r for r in rows if r["model"] == model and r.get("per_sample")]
+        for width in sorted({r["width"] for r in mine}):
+            runs = sorted((r for r in mine if r["width"] == width), key=lambda r: r["passes"])
+            if len(runs) >= 2 and (d := paired(runs[-1], runs[-2])):
+                out["budget"].setdefault(model, {})[str(width)] = {"passes": [runs[-2]["passes"], runs[-1]["passes"]], **d}
+        for passes in sorted({r["passes"] for r in mine}):
+            runs = sorted((r for r in mine if r["passes"] == passes), key=lambda r: r["width"])
+            for before, later in itertools.pairwise(runs):
+                if d := paired(later, before):
+                    out["width"].setdefault(model, {}).setdefault(str(passes), []).append(
+                        {"widths": [before["width"], later["width"]], **d})
     return out
 
 
@@ -279,7 +292,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(rows: list[dict], fits: dict, mfp: dict | None, steps: dict) -> str:
+def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict) -> str:
     """OUT/scaling.md: the runs, and each view's laws with their checks."""
     fmt = lambda v: "" if v is None else f"{v:.3g}"
     lines = ["| variant | model | width | passes | seconds | mean of cases 1-4 | in-prior suite (95 %) |",
@@ -303,13 +316,18 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, steps: dict) -> str
                 check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
                          if h else "")
                 lines.append(f"| {VIEWS[view]} | {model} | {width} | {f['runs']} | {law} | {pred} | {check} |")
-    if steps:
-        lines += ["", ("The in-prior suite's last budget, paired on the same samples (largest minus the one before; "
-                       "95 % interval, environments resampled; < 0 is better):"), "",
+    change = lambda c: f"{c['difference']:+.3g} ({c['ci95'][0]:+.3g} to {c['ci95'][1]:+.3g})"
+    rows_of = [(model, width, f"{c['passes'][0]:,} to {c['passes'][1]:,} passes", change(c))
+               for model, by_width in changes["budget"].items()
+               for width, c in sorted(by_width.items(), key=lambda kv: int(kv[0]))]
+    rows_of += [(model, f"{c['widths'][0]} to {c['widths'][1]}", f"{int(passes):,} passes", change(c))
+                for model, by_passes in changes["width"].items() for passes, cs in by_passes.items() for c in cs]
+    if rows_of:
+        lines += ["", ("Paired on the in-prior suite's samples (95 % interval, environments resampled; < 0: the "
+                       "later is better): each width's largest budget against the one before, then each width "
+                       "against the next narrower at the same passes."), "",
                   "| model | width | passes | change in the metric |", "|---|---|---|---|"]
-        lines += [f"| {model} | {width} | {s['passes'][0]:,} to {s['passes'][1]:,} | {s['difference']:+.3g} "
-                  f"({s['ci95'][0]:+.3g} to {s['ci95'][1]:+.3g}) |"
-                  for model, by_width in steps.items() for width, s in sorted(by_width.items(), key=lambda kv: int(kv[0]))]
+        lines += [f"| {' | '.join(r)} |" for r in rows_of]
     return "\n".join(lines) + "\n"
 
 
@@ -341,10 +359,10 @@ def scaling(runs, out) -> dict:
     w.writerow(COLUMNS)
     w.writerows([["" if r[c] is None else r[c] for c in COLUMNS] for r in rows])
     write_text(out / "scaling.csv", buf.getvalue())
-    steps = last_step(rows)
-    result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "last_step": steps, "reproduced": reproduced,
+    changes = steps(rows)
+    result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "paired": changes, "reproduced": reproduced,
               "paper_passes": paper_passes(), "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)
-    write_text(out / "scaling.md", markdown(rows, fits, mfp, steps))
+    write_text(out / "scaling.md", markdown(rows, fits, mfp, changes))
     plot(rows, fits, mfp, out / "scaling.png")
     return result

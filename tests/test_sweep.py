@@ -205,6 +205,28 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     assert fits["ResNet50-2-2-R"]["8"]["log_rms"] == pytest.approx(np.log(1.5) / np.sqrt(18))
 
 
+def test_paired_changes_pair_budgets_within_a_width_and_widths_at_equal_passes():
+    """steps(): the largest budget of each width against the one before, and each width against the
+    next narrower at the same passes, sample by sample; runs not scored on the same samples are not
+    paired (a CSV's run has no samples; another suite's are others)."""
+    from oceanloc.scaling import steps
+    env = [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9]
+    base = np.linspace(10.0, 20.0, len(env))
+    run = lambda width, passes, shift, e=env: {"model": "ResNet50-1", "width": width, "passes": passes,
+                                               "per_sample": {"metric": base + shift, "env": e}}
+    rows = [run(8, 10, 0.0), run(8, 20, -2.0), run(8, 40, -3.0), run(16, 10, -1.0), run(16, 20, -4.0),
+            run(32, 20, -5.0, env[::-1]), {"model": "ResNet50-1", "width": 32, "passes": 10, "per_sample": None}]
+    out = steps(rows)
+    budget = out["budget"]["ResNet50-1"]
+    assert budget["8"]["passes"] == [20, 40] and budget["8"]["difference"] == pytest.approx(-1.0)
+    assert budget["16"]["passes"] == [10, 20] and budget["16"]["difference"] == pytest.approx(-3.0)
+    assert budget["8"]["ci95"] == pytest.approx([-1.0, -1.0]) and "32" not in budget  # a constant shift: no spread
+    width = out["width"]["ResNet50-1"]
+    assert [c["widths"] for c in width["10"]] == [[8, 16]] and width["10"][0]["difference"] == pytest.approx(-1.0)
+    assert [c["widths"] for c in width["20"]] == [[8, 16]]  # width 32's samples are in another order: not paired
+    assert width["20"][0]["difference"] == pytest.approx(-2.0)
+
+
 def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, capsys):
     """Budgets trained in another session join the fit through the scaling.csv they wrote; a point in
     both sources must read the same metric (a rerun reproduces it) and is counted once, the rerun
@@ -251,12 +273,13 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     assert prior["ResNet50-1"]["16"]["b"] == pytest.approx(0.25) and prior["ResNet50-1"]["16"]["a"] == pytest.approx(40.0)
     assert result["mfp_in_prior"] == {"ResNet50-1": pytest.approx(7.0), "ResNet50-1_ci95": pytest.approx([5.5, 8.0]),
                                       "suite": suite}  # an error: the accuracy's interval flipped
-    step = result["last_step"]  # the largest budget against the one before, on the same samples
+    step = result["paired"]["budget"]  # the largest budget against the one before, on the same samples
     assert step["ResNet50-1"]["16"]["passes"] == [10**6, 10**7] and step["ResNet50-1"]["16"]["difference"] == -50.0
     lo, hi = step["ResNet50-1"]["16"]["ci95"]  # over the 4 environments' mean changes: -50, 0, -50, -100
     assert lo < -100.0 and 0.0 < hi  # so few environments cannot tell it from no change
     assert step["ResNet50-2-2-R"]["16"]["difference"] == pytest.approx((1.3 - 2.5) / 8)  # the rerun's samples kept
-    assert "| ResNet50-1 | 16 | 1,000,000 to 10,000,000 | -50 (" in (out / "scaling.md").read_text()
+    assert "| ResNet50-1 | 16 | 1,000,000 to 10,000,000 passes | -50 (" in (out / "scaling.md").read_text()
+    assert result["paired"]["width"] == {}  # one width scored sample by sample: nothing to pair across widths
     with open(out / "scaling.csv") as f:
         table = {(r["model"], int(r["passes"])): r for r in csv.DictReader(f)}
     assert len(table) == 3 + 2 and table[("ResNet50-2-2-R", 10**5)]["in_prior"] == ""
