@@ -21,8 +21,13 @@ another session join the fit). A point given twice (one model, width and passes)
 metric: the sweeps seed the weights and the data order, so a rerun reproduces its metric, and
 `reproduced` lists the points that did.
 
-Writes OUT/scaling.csv (every run), OUT/scaling.json (each view's fits and predictions),
-OUT/scaling.md (the runs and the laws, to read) and OUT/scaling.png (a row per view).
+Where runs were scored on a suite sample by sample, the changes the points alone cannot tell apart
+from the suite's sampling are paired on the same samples (`paired`: each width's largest budget
+against the one before, each width against the next narrower at equal passes).
+
+Writes OUT/scaling.csv (every run), OUT/scaling.json (each view's fits and predictions, the paired
+changes), OUT/scaling.md (the runs, the laws and the changes, to read) and OUT/scaling.png (a row
+per view).
 """
 from __future__ import annotations
 
