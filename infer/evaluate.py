@@ -96,6 +96,14 @@ def t_interval(mean: float, residuals, n: float, level: float) -> list[float]:
     return [float(mean - half), float(mean + half)]
 
 
+def paired_difference(later, before, groups) -> dict:
+    """The mean of later - before over the same samples, and its interval with whole groups
+    resampled (a sample's environment): pairing removes what the two share, so a difference too
+    small for the two intervals apart is still told from 0 when it is consistent across groups."""
+    d = np.asarray(later, float) - np.asarray(before, float)
+    return {"difference": float(d.mean()), "ci95": mean_interval(d, groups=groups)}
+
+
 def mae_interval(errors, level: float = CONFIDENCE, groups=None) -> list[float]:
     """Interval of the MAE (Eq. 10), the mean of |errors|: mean_interval's (whole groups resampled where
     given), cut at 0, which the symmetric t interval of a few groups can reach past."""

@@ -73,7 +73,7 @@ def paired(results: dict, factors) -> dict:
     networks, then each other dataset's search minus the first's, then each run's networks minus its
     dataset's search; the difference in points with its paired interval, environments resampled (a
     difference whose interval holds 0 is not told apart)."""
-    from infer.evaluate import mean_interval
+    from infer.evaluate import paired_difference
     labels = list(results)
     first = results[labels[0]]
     searches = [label for label, r in results.items() if r["search"] == label]
@@ -86,8 +86,8 @@ def paired(results: dict, factors) -> dict:
             a, b = first.get(name, {}), second.get(name, {})
             if "correct" not in a or "correct" not in b or a["env"] != b["env"]:
                 continue
-            d = 100 * (np.asarray(a["correct"], float) - np.asarray(b["correct"], float))
-            out.setdefault(name, {})[key] = {"points": float(d.mean()), "ci95": mean_interval(d, groups=a["env"])}
+            d = paired_difference(100 * np.asarray(a["correct"], float), 100 * np.asarray(b["correct"], float), a["env"])
+            out.setdefault(name, {})[key] = {"points": d["difference"], "ci95": d["ci95"]}
     return out
 
 

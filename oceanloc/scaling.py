@@ -42,8 +42,7 @@ import numpy as np
 from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json, write_text
 
-CASE_COLUMNS = ("case1", "case2", "case3", "case4")  # a row of sweep.csv
-#: the paper's mean over cases 1-4 of each model's reported metric (infer.paper.PAPER, Figs. 7 and 8)
+#: what is fitted of each model's test figure (step-1 accuracy %, range MAE km): an error that falls
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
           "ResNet50-2-2-R": ("range MAE km", lambda mae: mae)}
 
@@ -58,10 +57,26 @@ def paper_passes() -> dict:
     return {m.name: cfg.epochs[m.task] * plan.samples(m) for m in plan.config.models if m.name in METRIC}
 
 
-def paper_targets() -> dict:
+BEST = "the paper's best case"  # what `predicted_passes`, the plot and train summary read
+
+
+def targets() -> dict:
+    """model -> {target: metric} the laws are read at: the paper's best case (Figs. 7 and 8: 97.9 %
+    on cases 1 and 2, 0.08 km on case 1), its mean over the four cases, and the mini reproduction's
+    own targets (95 % step-1 accuracy, 0.3 km: README, "The mini reproduction")."""
     from infer.paper import PAPER
-    return {"ResNet50-1": 100.0 - max(PAPER["step1_accuracy_percent"].values()),
-            "ResNet50-2-2-R": min(PAPER["range_mae_km"].values())}
+    acc, mae = PAPER["step1_accuracy_percent"], PAPER["range_mae_km"]
+    return {"ResNet50-1": {BEST: 100.0 - max(acc.values()), "the paper's four-case mean": 100.0 - np.mean(list(acc.values())),
+                           "the mini's target": 100.0 - 95.0},
+            "ResNet50-2-2-R": {BEST: min(mae.values()), "the paper's four-case mean": float(np.mean(list(mae.values()))),
+                               "the mini's target": 0.3}}
+
+
+def passes_to(a: float, b: float, target: float) -> float | None:
+    """The passes at which metric = a * passes^-b reaches target; None where it never does or only
+    beyond a float's range (computed in logs: a law that barely falls overflows)."""
+    log_p = np.log(a / target) / b if b > 0 else np.inf
+    return float(np.exp(log_p)) if log_p < 700 else None
 
 
 #: the two views of a model's metric: the paper's cases (what its targets are defined on: four
@@ -93,6 +108,7 @@ def suite_metric(model: str, scores: dict) -> tuple[float, float, float]:
 def read_sweep(runs) -> list[dict]:
     """One row per trained (variant, model) of a sweep directory: width (from the variant's written
     config), passes, the cases' metric, and the in-prior suite's where the sweep was scored on one."""
+    from infer.paper import CASES
     from train.config import load_train_config
     path = Path(runs) / "sweep.csv"
     if not path.is_file():
@@ -105,7 +121,7 @@ def read_sweep(runs) -> list[dict]:
         if r["model"] not in METRIC:
             continue
         cfg = load_train_config(Path(runs) / "configs" / f"{r['variant']}.yaml")
-        cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASE_COLUMNS]))
+        cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASES]))
         prior, scores = (None,) * 4, None
         if r.get(f"mm:{SUITE_FACTOR}"):  # scored on a suite: its intervals are in the model's own result
             scored = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())["mismatch"]
@@ -113,28 +129,31 @@ def read_sweep(runs) -> list[dict]:
             prior = (*suite_metric(r["model"], scores), suite_key(scored["suite"]))
         rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "passes": int(r["samples"]),
                      "seconds": float(r["seconds"]), "cases": float(cases),
-                     **dict(zip(SCORES, prior)), "per_sample": per_sample(r["model"], scores)})
+                     **dict(zip(SCORES, prior)), "per_sample": per_sample(r["model"], scores, prior[-1])})
     return rows
 
 
-def per_sample(model: str, scores: dict | None) -> dict | None:
+def per_sample(model: str, scores: dict | None, suite: str | None) -> dict | None:
     """A suite-scored run's metric sample by sample, as it is fitted (ResNet50-1's error in points,
-    the range model's absolute error in km), with each sample's environment: what pairs two runs."""
+    the range model's absolute error in km), with each sample's environment and the suite they
+    come from: what pairs two runs."""
     if not scores or "env" not in scores:
         return None
-    v = (100.0 * (1.0 - np.asarray(scores["correct"], float)) if model == "ResNet50-1"
+    v = (METRIC[model][1](100.0 * np.asarray(scores["correct"], float)) if model == "ResNet50-1"
          else np.abs(np.asarray(scores["error"], float)))
-    return {"metric": v, "env": list(scores["env"])}
+    return {"metric": v, "env": list(scores["env"]), "suite": suite}
 
 
-def paired(later: dict, before: dict) -> dict | None:
-    """later's in-prior metric minus before's, sample by sample on the same suite samples, with its 95 %
-    interval over environments (< 0: later is better); None where either was not scored sample by sample."""
-    from infer.evaluate import mean_interval
-    if not later.get("per_sample") or not before.get("per_sample") or later["per_sample"]["env"] != before["per_sample"]["env"]:
+def paired(larger: dict, smaller: dict) -> dict | None:
+    """larger's in-prior metric minus smaller's on the same suite samples, with its 95 % interval over
+    environments (< 0: the larger run, in budget or width, is better); None where either was not
+    scored sample by sample or the two were scored on different samples (a suite of another seed
+    has the same environment labels, so its name is compared too)."""
+    from infer.evaluate import paired_difference
+    a, b = larger.get("per_sample"), smaller.get("per_sample")
+    if not a or not b or a["suite"] != b["suite"] or a["env"] != b["env"]:
         return None
-    d = later["per_sample"]["metric"] - before["per_sample"]["metric"]
-    return {"difference": float(d.mean()), "ci95": mean_interval(d, groups=later["per_sample"]["env"])}
+    return paired_difference(a["metric"], b["metric"], a["env"])
 
 
 def steps(rows: list[dict]) -> dict:
@@ -144,17 +163,19 @@ def steps(rows: list[dict]) -> dict:
     narrower one at the same passes."""
     out = {"budget": {}, "width": {}}
     for model in sorted({r["model"] for r in rows}):
-        mine = [r for r in rows if r["model"] == model and r.get("per_sample")]
+        # the pairs are chosen among every run, scored or not: a largest budget known only from a
+        # scaling.csv leaves its width without a last step rather than moving the step down a budget
+        mine = [r for r in rows if r["model"] == model]
         for width in sorted({r["width"] for r in mine}):
             runs = sorted((r for r in mine if r["width"] == width), key=lambda r: r["passes"])
             if len(runs) >= 2 and (d := paired(runs[-1], runs[-2])):
                 out["budget"].setdefault(model, {})[str(width)] = {"passes": [runs[-2]["passes"], runs[-1]["passes"]], **d}
         for passes in sorted({r["passes"] for r in mine}):
             runs = sorted((r for r in mine if r["passes"] == passes), key=lambda r: r["width"])
-            for before, later in itertools.pairwise(runs):
-                if d := paired(later, before):
+            for narrower, wider in itertools.pairwise(runs):
+                if d := paired(wider, narrower):
                     out["width"].setdefault(model, {}).setdefault(str(passes), []).append(
-                        {"widths": [before["width"], later["width"]], **d})
+                        {"widths": [narrower["width"], wider["width"]], **d})
     return out
 
 
@@ -218,19 +239,19 @@ def power_law(pts) -> tuple[float, float]:
 
 
 def fit(rows: list[dict], view: str = "cases") -> dict:
-    """model -> width -> {runs, target, a, b, predicted_passes, and with three budgets or more
-    log_rms and holdout}, on one view of the metric (VIEWS); rows without it are left out."""
-    targets, fits = paper_targets(), {}
+    """model -> width -> {runs, target, a, b, predicted_passes (at the paper's best case), predictions
+    (at every target), and with three budgets or more log_rms and holdout}, on one view of the metric
+    (VIEWS); rows without it are left out."""
+    goals, fits = targets(), {}
     rows = [r for r in rows if r[view] is not None]
     for model in sorted({r["model"] for r in rows}):
         for width in sorted({r["width"] for r in rows if r["model"] == model}):
             pts = sorted((r["passes"], r[view]) for r in rows if r["model"] == model and r["width"] == width)
-            entry = {"runs": len(pts), "target": targets[model]}
+            entry = {"runs": len(pts), "target": goals[model][BEST]}
             if len({p for p, _ in pts}) >= 2 and all(m > 0 for _, m in pts):
                 a, b = power_law(pts)
-                # in logs: a law that barely falls predicts passes beyond a float's range
-                log_p = np.log(a / targets[model]) / b if b > 0 else np.inf
-                entry.update(a=a, b=b, predicted_passes=float(np.exp(log_p)) if log_p < 700 else None)
+                predictions = {name: passes_to(a, b, t) for name, t in goals[model].items()}
+                entry.update(a=a, b=b, predicted_passes=predictions[BEST], predictions=predictions)
                 if len({p for p, _ in pts}) >= 3:
                     resid = np.log([m for _, m in pts]) - np.log([a * p ** -b for p, _ in pts])
                     (last, measured), rest = pts[-1], [q for q in pts if q[0] < pts[-1][0]]
@@ -251,7 +272,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    targets, schedule = paper_targets(), paper_passes()
+    goals, schedule = targets(), paper_passes()
     views = [v for v in VIEWS if fits.get(v)]
     models = sorted({m for v in views for m in fits[v]})
     fig, axes = plt.subplots(len(views), len(models), figsize=(5.2 * len(models), 3.8 * len(views)), dpi=150,
@@ -283,7 +304,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
             if view == "in_prior" and mfp and model in mfp:
                 ax.axhline(mfp[model], color="C3", ls="-.", lw=1,
                            label=f"exhaustive MFP, same samples: {mfp[model]:.3g}")
-            ax.axhline(targets[model], color="k", ls="--", lw=1, label=f"paper: {targets[model]:.3g}")
+            ax.axhline(goals[model][BEST], color="k", ls="--", lw=1, label=f"paper: {goals[model][BEST]:.3g}")
             ax.axvline(schedule[model], color="gray", ls=":", lw=1, label="paper's schedule")
             ax.set_xscale("log")
             ax.set_yscale("log")
@@ -310,13 +331,13 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict) -> s
     if mfp:
         lines += [(f"Exhaustive MFP over the same replicas on the in-prior suite: ResNet50-1's question, "
                    f"{mfp['ResNet50-1']:.3g} % error ({mfp['ResNet50-1_ci95'][0]:.3g}-{mfp['ResNet50-1_ci95'][1]:.3g})."), ""]
-    lines += [("| view | model | width | runs | law | passes to the paper's number | check: the law without the "
-               "largest budget, at it |"), "|---|---|---|---|---|---|---|"]
+    lines += [("| view | model | width | runs | law | passes to " + " / ".join(next(iter(targets().values())))
+               + " | check: the law without the largest budget, at it |"), "|---|---|---|---|---|---|---|"]
     for view, by_model in fits.items():
         for model, by_width in by_model.items():
             for width, f in sorted(by_width.items(), key=lambda kv: int(kv[0])):
                 law = f"{f['a']:.3g} x passes^-{f['b']:.2f}" if "b" in f else "none"
-                pred = f"{f['predicted_passes']:.2g}" if f.get("predicted_passes") else "none"
+                pred = " / ".join(f"{v:.2g}" if v else "none" for v in f["predictions"].values()) if "b" in f else "none"
                 h = f.get("holdout")
                 check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
                          if h else "")
@@ -329,8 +350,8 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict) -> s
                 for model, by_passes in changes["width"].items() for passes, cs in by_passes.items() for c in cs]
     if rows_of:
         lines += ["", ("Paired on the in-prior suite's samples (95 % interval, environments resampled; < 0: the "
-                       "later is better): each width's largest budget against the one before, then each width "
-                       "against the next narrower at the same passes."), "",
+                       "larger budget or the wider network is better): each width's largest budget against the "
+                       "one before, then each width against the next narrower at the same passes."), "",
                   "| model | width | passes | change in the metric |", "|---|---|---|---|"]
         lines += [f"| {' | '.join(r)} |" for r in rows_of]
     return "\n".join(lines) + "\n"

@@ -185,6 +185,9 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     f = fits["ResNet50-2-2-R"]["16"]
     assert f["b"] == pytest.approx(0.5) and f["a"] == pytest.approx(20.0)
     assert f["predicted_passes"] == pytest.approx((20.0 / 0.08) ** 2)
+    # every target the laws are read at: the paper's best case, its four-case mean (0.12 km), the mini's 0.3 km
+    assert list(f["predictions"].values()) == pytest.approx([(20.0 / 0.08) ** 2, (20.0 / 0.12) ** 2, (20.0 / 0.3) ** 2])
+    assert fits["ResNet50-1"]["8"]["predictions"]["the mini's target"] == pytest.approx((80.0 / 5.0) ** 4, rel=1e-6)
     assert fits["ResNet50-1"]["8"]["predicted_passes"] == pytest.approx((80.0 / 2.1) ** 4, rel=1e-6)
     assert plt.imread(out / "scaling.png").shape[0] == 570 and (out / "scaling.csv").is_file()  # one row: the cases
     lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
@@ -212,19 +215,25 @@ def test_paired_changes_pair_budgets_within_a_width_and_widths_at_equal_passes()
     from oceanloc.scaling import steps
     env = [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9]
     base = np.linspace(10.0, 20.0, len(env))
-    run = lambda width, passes, shift, e=env: {"model": "ResNet50-1", "width": width, "passes": passes,
-                                               "per_sample": {"metric": base + shift, "env": e}}
+    run = lambda width, passes, shift, suite="s7": {"model": "ResNet50-1", "width": width, "passes": passes,
+                                                   "per_sample": {"metric": base + shift, "env": env, "suite": suite}}
+    csv_row = lambda width, passes: {"model": "ResNet50-1", "width": width, "passes": passes, "per_sample": None}
     rows = [run(8, 10, 0.0), run(8, 20, -2.0), run(8, 40, -3.0), run(16, 10, -1.0), run(16, 20, -4.0),
-            run(32, 20, -5.0, env[::-1]), {"model": "ResNet50-1", "width": 32, "passes": 10, "per_sample": None}]
+            run(32, 20, -5.0, suite="s8"), csv_row(32, 10),
+            run(64, 10, -9.0), run(64, 20, -9.0), csv_row(64, 40)]
     out = steps(rows)
     budget = out["budget"]["ResNet50-1"]
     assert budget["8"]["passes"] == [20, 40] and budget["8"]["difference"] == pytest.approx(-1.0)
     assert budget["16"]["passes"] == [10, 20] and budget["16"]["difference"] == pytest.approx(-3.0)
-    assert budget["8"]["ci95"] == pytest.approx([-1.0, -1.0]) and "32" not in budget  # a constant shift: no spread
+    assert budget["8"]["ci95"] == pytest.approx([-1.0, -1.0])  # a constant shift: no spread
+    # width 32's budgets were scored on two suites; width 64's largest is a CSV's, unscored: no step
+    # is moved down to the budgets before it
+    assert set(budget) == {"8", "16"}
     width = out["width"]["ResNet50-1"]
+    # at 10 passes width 32 is a CSV's: 16 is not paired with 64 across it; at 20 width 32's suite
+    # (the same environment labels, another seed) is another, so it pairs with neither neighbour
     assert [c["widths"] for c in width["10"]] == [[8, 16]] and width["10"][0]["difference"] == pytest.approx(-1.0)
-    assert [c["widths"] for c in width["20"]] == [[8, 16]]  # width 32's samples are in another order: not paired
-    assert width["20"][0]["difference"] == pytest.approx(-2.0)
+    assert [c["widths"] for c in width["20"]] == [[8, 16]] and width["20"][0]["difference"] == pytest.approx(-2.0)
 
 
 def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, capsys):
@@ -296,7 +305,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     md = (out / "scaling.md").read_text()
     assert "| w10000000 | ResNet50-1 | 16 | 10,000,000 | 1 |" in md and "7 % error" in md
     assert "| in-prior suite | ResNet50-1 | 16 | 2 | 40 x passes^-0.25 |" in md
-    assert "| mean of cases 1-4 | ResNet50-2-2-R | 16 | 3 | 20 x passes^-0.50 | 6.2e+04 | 0.00632 predicted, 0.00632 measured (1.00x) |" in md
+    assert "| mean of cases 1-4 | ResNet50-2-2-R | 16 | 3 | 20 x passes^-0.50 | 6.2e+04 / 2.8e+04 / 4.4e+03 | 0.00632 predicted, 0.00632 measured (1.00x) |" in md
     # the output's own scaling.csv can be a source of the next fit, and gives the same fits
     again = scaling([out / "scaling.csv"], tmp_path / "again")["fits"]
     assert again["in_prior"]["ResNet50-1"]["16"]["b"] == pytest.approx(0.25)

@@ -14,7 +14,8 @@
 #   python -m oceanloc profiles --runs isovelocity=out/ssp/isovelocity drawn=out/ssp/drawn drawn-3x=out/ssp/drawn-3x --mismatch out/suite-ssp
 # The isovelocity model at both budgets, which the goal's "isovelocity accuracy down by at most 1
 # point" needs at equal passes (measured on a CPU without avx512_bf16, so in fp32; the runs above
-# were bf16, and their per-sample answers are not kept, so the two sets compare unpaired):
+# were bf16, and their sweep folders, which hold the per-sample answers, stayed on that machine, so
+# the two sets compare unpaired):
 #   python -m oceanloc sweep --sweep mini-ssp --variants passes-3x --data out/mini/data --out out/ssp/isovelocity-3x --mismatch out/suite-ssp
 #   python -m oceanloc sweep --sweep mini-ssp --variants mini --data out/mini/data --out out/ssp/isovelocity-fp32 --mismatch out/suite-ssp
 #   python -m oceanloc profiles --runs isovelocity-fp32=out/ssp/isovelocity-fp32 isovelocity-3x=out/ssp/isovelocity-3x --mismatch out/suite-ssp --out docs/mini/ssp/fp32
