@@ -4,10 +4,10 @@ for, one power law per width, and the passes each law predicts for the paper's n
 
 The metric is what the paper reports for the model, in two views (VIEWS): the mean over cases 1-4,
 and the in-prior factor of a mismatch suite where the sweep was scored on one (--mismatch). ResNet50-1's step-1
-error (100 - accuracy, %) and ResNet50-2-2-R's range MAE (km). Per width, a least-squares line in
+error (100 - accuracy, %), ResNet50-2-2-R's range MAE (km) and ResNet50-2-2-D's depth MAE (m). Per width, a least-squares line in
 log-log, metric = a * passes^-b, over that width's runs; the passes it predicts for the paper's
-best numbers (97.9 % step-1 accuracy, i.e. a 2.1 % error, and 0.08 km: Figs. 7 and 8, cases 1-2
-and case 1), reached here by the mean of the four cases, are (a / target)^(1/b). A width with fewer
+best numbers (97.9 % step-1 accuracy, i.e. a 2.1 % error, 0.08 km and 0.2 m: Figs. 7 and 8, cases
+1-2, case 1 and cases 2-3), reached here by the mean of the four cases, are (a / target)^(1/b). A width with fewer
 than two budgets, or whose metric does not fall with passes (b <= 0), gets no prediction.
 
 Two points fix a line and test nothing, so where a width has three budgets or more the fit is also
@@ -19,7 +19,8 @@ it is printed.
 Runs come from sweep directories and from scaling.csv files written before (so budgets trained in
 another session join the fit). A point given twice (one model, width and passes) must read the same
 metric: the sweeps seed the weights and the data order, so a rerun reproduces its metric, and
-`reproduced` lists the points that did.
+`reproduced` lists the points that did. A model's runs must all be scored on one suite, the samples
+its curves and pairs compare; two models may be scored on two (`suites` names each model's).
 
 Where runs were scored on a suite sample by sample, the changes the points alone cannot tell apart
 from the suite's sampling are paired on the same samples (`paired`: each width's largest budget
@@ -42,9 +43,11 @@ import numpy as np
 from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json, write_text
 
-#: what is fitted of each model's test figure (step-1 accuracy %, range MAE km): an error that falls
+#: what is fitted of each model's test figure (step-1 accuracy %, range MAE km, depth MAE m): an error
+#: that falls; the step-2 models of the 5-10 km interval, the one the paper's Fig. 8 reports
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
-          "ResNet50-2-2-R": ("range MAE km", lambda mae: mae)}
+          "ResNet50-2-2-R": ("range MAE km", lambda mae: mae),
+          "ResNet50-2-2-D": ("depth MAE m", lambda mae: mae)}
 
 
 def paper_passes() -> dict:
@@ -62,14 +65,18 @@ BEST = "the paper's best case"  # what `predicted_passes`, the plot and train su
 
 def targets() -> dict:
     """model -> {target: metric} the laws are read at: the paper's best case (Figs. 7 and 8: 97.9 %
-    on cases 1 and 2, 0.08 km on case 1), its mean over the four cases, and the mini reproduction's
-    own targets (95 % step-1 accuracy, 0.3 km: README, "The mini reproduction")."""
+    on cases 1 and 2, 0.08 km on case 1, 0.2 m on cases 2 and 3), its mean over the four cases, and
+    the mini reproduction's own targets (95 % step-1 accuracy, 0.3 km, 2 m: README, "The mini
+    reproduction")."""
     from infer.paper import PAPER
-    acc, mae = PAPER["step1_accuracy_percent"], PAPER["range_mae_km"]
-    return {"ResNet50-1": {BEST: 100.0 - max(acc.values()), "the paper's four-case mean": 100.0 - np.mean(list(acc.values())),
-                           "the mini's target": 100.0 - 95.0},
-            "ResNet50-2-2-R": {BEST: min(mae.values()), "the paper's four-case mean": float(np.mean(list(mae.values()))),
-                               "the mini's target": 0.3}}
+    acc = PAPER["step1_accuracy_percent"]
+    out = {"ResNet50-1": {BEST: 100.0 - max(acc.values()), "the paper's four-case mean": 100.0 - np.mean(list(acc.values())),
+                          "the mini's target": 100.0 - 95.0}}
+    for model, key, mini in (("ResNet50-2-2-R", "range_mae_km", 0.3), ("ResNet50-2-2-D", "depth_mae_m", 2.0)):
+        mae = PAPER[key]
+        out[model] = {BEST: min(mae.values()), "the paper's four-case mean": float(np.mean(list(mae.values()))),
+                      "the mini's target": mini}
+    return out
 
 
 def passes_to(a: float, b: float, target: float) -> float | None:
@@ -97,12 +104,13 @@ def suite_key(suite: dict) -> str:
 
 def suite_metric(model: str, scores: dict) -> tuple[float, float, float]:
     """(metric, lo, hi) of a model on a suite factor (infer.mismatch.alone_suite's scores), as the
-    metric is fitted: ResNet50-1's error % (so its interval flips) or the range MAE km."""
+    metric is fitted: ResNet50-1's error % (so its interval flips), the range MAE km or the depth MAE m."""
     f = METRIC[model][1]
     if model == "ResNet50-1":
         lo, hi = scores["step1_accuracy_ci95"]
         return f(scores["step1_accuracy_percent"]), f(hi), f(lo)
-    return scores["range_mae_km"], *scores["range_mae_km_ci95"]
+    key = "range_mae_km" if "range_mae_km" in scores else "depth_mae_m"
+    return scores[key], *scores[f"{key}_ci95"]
 
 
 def read_sweep(runs) -> list[dict]:
@@ -135,7 +143,7 @@ def read_sweep(runs) -> list[dict]:
 
 def per_sample(model: str, scores: dict | None, suite: str | None) -> dict | None:
     """A suite-scored run's metric sample by sample, as it is fitted (ResNet50-1's error in points,
-    the range model's absolute error in km), with each sample's environment and the suite they
+    a step-2 model's absolute error in km or m), with each sample's environment and the suite they
     come from: what pairs two runs."""
     if not scores or "env" not in scores:
         return None
@@ -225,11 +233,16 @@ def read_runs(sources) -> tuple[list[dict], list[dict]]:
                               "one run per model, width and passes, or reruns that reproduce it")
     if not rows:
         raise ConfigError("--runs", [str(s) for s in sources], f"runs of {sorted(METRIC)}")
-    suites = sorted({r["suite"] for r in rows if r["suite"]})
-    if len(suites) > 1:
-        raise ConfigError("--runs", f"runs scored on {len(suites)} suites ({', '.join(suites)})",
-                          "runs scored on one suite (the in-prior figures of two suites are not one curve)")
+    for model, suites in suites_of(rows).items():
+        if len(suites) > 1:
+            raise ConfigError("--runs", f"{model}'s runs scored on {len(suites)} suites ({', '.join(suites)})",
+                              "a model's runs scored on one suite (the in-prior figures of two suites are not one curve)")
     return rows, reproduced
+
+
+def suites_of(rows: list[dict]) -> dict:
+    """model -> the suites its runs were scored on (each model's curves and pairs compare one)."""
+    return {m: sorted({r["suite"] for r in rows if r["model"] == m and r["suite"]}) for m in sorted({r["model"] for r in rows})}
 
 
 def power_law(pts) -> tuple[float, float]:
@@ -318,7 +331,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict) -> str:
+def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suites: dict) -> str:
     """OUT/scaling.md: the runs, and each view's laws with their checks."""
     fmt = lambda v: "" if v is None else f"{v:.3g}"
     lines = ["| variant | model | width | passes | seconds | mean of cases 1-4 | in-prior suite (95 %) |",
@@ -328,6 +341,10 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict) -> s
         lines.append(f"| {r['variant']} | {r['model']} | {r['width']} | {r['passes']:,} | {r['seconds']:.0f} | "
                      f"{fmt(r['cases'])} | {prior} |")
     lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC) + ".", ""]
+    named = {m: v[0] for m, v in suites.items() if v}
+    if len(set(named.values())) > 1:  # one seed's samples, bit for bit only where one CPU family drew them
+        lines += [("Each model's runs were scored on one suite, the models on more than one (the start of each "
+                   "suite's in-prior sha256): " + "; ".join(f"{m}: {k}" for m, k in named.items()) + "."), ""]
     if mfp:
         lines += [(f"Exhaustive MFP over the same replicas on the in-prior suite: ResNet50-1's question, "
                    f"{mfp['ResNet50-1']:.3g} % error ({mfp['ResNet50-1_ci95'][0]:.3g}-{mfp['ResNet50-1_ci95'][1]:.3g})."), ""]
@@ -377,7 +394,8 @@ def scaling(runs, out) -> dict:
     sources = [runs] if isinstance(runs, str | Path) else list(runs)
     rows, reproduced = read_runs(sources)
     fits = {view: fit(rows, view) for view in VIEWS}
-    mfp = mfp_in_prior(sources, next((r["suite"] for r in rows if r["suite"]), None))
+    suites = suites_of(rows)
+    mfp = mfp_in_prior(sources, next(iter(suites.get("ResNet50-1", [])), None))
     out = check_out_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
@@ -387,8 +405,9 @@ def scaling(runs, out) -> dict:
     write_text(out / "scaling.csv", buf.getvalue())
     changes = steps(rows)
     result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "paired": changes, "reproduced": reproduced,
+              "suites": {m: next(iter(v), None) for m, v in suites.items()},
               "paper_passes": paper_passes(), "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)
-    write_text(out / "scaling.md", markdown(rows, fits, mfp, changes))
+    write_text(out / "scaling.md", markdown(rows, fits, mfp, changes, suites))
     plot(rows, fits, mfp, out / "scaling.png")
     return result

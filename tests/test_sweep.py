@@ -171,6 +171,8 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
             rows.append(f"w{width},ResNet50-2-2-R,1,{int(passes)},1.0,{mae},{mae},{mae},{mae}")
             acc = 100 - 2 * a * passes ** -0.25
             rows.append(f"w{width},ResNet50-1,1,{int(passes)},1.0,{acc},{acc},{acc},{acc}")
+            if width == 16:  # the depth model at one width: its metric in m, its own targets
+                rows.append(f"w16,ResNet50-2-2-D,1,{int(passes)},1.0" + f",{10.0 * passes ** -0.4}" * 4)
     # a wider width on two budgets only: a law that nothing checks, so train summary keeps width 16's
     (runs / "configs" / "w32.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 32}}\n")
     for passes in (1e5, 1e6):
@@ -189,9 +191,13 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     assert list(f["predictions"].values()) == pytest.approx([(20.0 / 0.08) ** 2, (20.0 / 0.12) ** 2, (20.0 / 0.3) ** 2])
     assert fits["ResNet50-1"]["8"]["predictions"]["the mini's target"] == pytest.approx((80.0 / 5.0) ** 4, rel=1e-6)
     assert fits["ResNet50-1"]["8"]["predicted_passes"] == pytest.approx((80.0 / 2.1) ** 4, rel=1e-6)
+    d = fits["ResNet50-2-2-D"]["16"]  # read at the paper's 0.2 m (cases 2-3), its mean 0.325 m, the mini's 2 m
+    assert d["b"] == pytest.approx(0.4) and list(d["predictions"].values()) == pytest.approx(
+        [(10.0 / 0.2) ** 2.5, (10.0 / 0.325) ** 2.5, (10.0 / 2.0) ** 2.5])
+    assert set(fits["ResNet50-2-2-D"]) == {"16"} and d["holdout"]["ratio"] == pytest.approx(1.0)
     assert plt.imread(out / "scaling.png").shape[0] == 570 and (out / "scaling.csv").is_file()  # one row: the cases
     lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
-    assert len(lines) == 2 and all("(mean of cases 1-4)" in line and "no GPU rate measured yet" in line for line in lines)
+    assert len(lines) == 3 and all("(mean of cases 1-4)" in line and "no GPU rate measured yet" in line for line in lines)
     assert all("at width 16 " in line and "3 runs; its check held: without its largest budget" in line for line in lines)
     gpu = tmp_path / "gpu.json"
     gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
@@ -252,24 +258,28 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     (runs / "configs" / "w16.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 16}}\n")
     law = {p: 20.0 * p ** -0.5 for p in (10**5, 10**6, 10**7)}
     suite = {"seed": 7, "sha256": {"in-prior": "ab" * 32}}
+    depth_suite = {"seed": 7, "sha256": {"in-prior": "ef" * 32}}  # one seed's samples, drawn on another CPU
     earlier.write_text(",".join(COLUMNS) + "\n" + "".join(
         f"w16-{p},ResNet50-2-2-R,16,{p},1.0,{law[p]!r},,,,\n" for p in (10**5, 10**6)))
     sweep = ["variant,model,steps,samples,seconds,case1,case2,case3,case4,mm:in-prior"]
     for p in (10**6, 10**7):
         acc = 100 - 40 * p ** -0.25
         sweep += [f"w{p},ResNet50-2-2-R,1,{p},1.0,{law[p]!r},{law[p]!r},{law[p]!r},{law[p]!r},{2 * law[p]!r}",
-                  f"w{p},ResNet50-1,1,{p},1.0,{acc},{acc},{acc},{acc},{acc}"]
+                  f"w{p},ResNet50-1,1,{p},1.0,{acc},{acc},{acc},{acc},{acc}",
+                  f"w{p},ResNet50-2-2-D,1,{p},1.0" + f",{10 * law[p]!r}" * 5]
         (runs / "configs" / f"w{p}.yaml").write_text((runs / "configs" / "w16.yaml").read_text())
         # sample by sample (what pairs the two budgets): eight samples of four environments
         env, k = [0, 0, 1, 1, 2, 2, 3, 3], p == 10**7
         correct = [1, 1, 1, 0, 1, 1, 1, 1] if k else [1, 0, 1, 0, 0, 1, 0, 0]  # 5 samples wrong, then 1
         error = [0.1, -0.2, 0.3, 0.0, -0.1, 0.1, 0.2, -0.3] if k else [0.4, -0.2, 0.3, 0.5, -0.1, 0.1, 0.6, -0.3]
-        for model, scores in (("ResNet50-2-2-R", {"range_mae_km": 2 * law[p], "range_mae_km_ci95": [law[p], 3 * law[p]],
-                                                  "env": env, "error": error}),
-                              ("ResNet50-1", {"step1_accuracy_percent": acc, "step1_accuracy_ci95": [acc - 1, acc + 0.5],
-                                              "env": env, "correct": correct})):
+        for model, scores, on in (("ResNet50-2-2-R", {"range_mae_km": 2 * law[p], "range_mae_km_ci95": [law[p], 3 * law[p]],
+                                                      "env": env, "error": error}, suite),
+                                  ("ResNet50-1", {"step1_accuracy_percent": acc, "step1_accuracy_ci95": [acc - 1, acc + 0.5],
+                                                  "env": env, "correct": correct}, suite),
+                                  ("ResNet50-2-2-D", {"depth_mae_m": 10 * law[p], "depth_mae_m_ci95": [law[p], 30 * law[p]],
+                                                      "env": env, "error": [10 * e for e in error]}, depth_suite)):
             (runs / f"w{p}" / model).mkdir(parents=True)
-            (runs / f"w{p}" / model / "sweep.json").write_text(json.dumps({"mismatch": {"suite": suite, "factors": {"in-prior": scores}}}))
+            (runs / f"w{p}" / model / "sweep.json").write_text(json.dumps({"mismatch": {"suite": on, "factors": {"in-prior": scores}}}))
     (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
     (runs / "mfp-mismatch.json").write_text(json.dumps({"suite": suite, "factors": {"in-prior": {"step1_accuracy_percent": 93.0, "step1_accuracy_ci95": [92.0, 94.5]}}}))
     out = tmp_path / "out"
@@ -287,11 +297,17 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     lo, hi = step["ResNet50-1"]["16"]["ci95"]  # over the 4 environments' mean changes: -50, 0, -50, -100
     assert lo < -100.0 and 0.0 < hi  # so few environments cannot tell it from no change
     assert step["ResNet50-2-2-R"]["16"]["difference"] == pytest.approx((1.3 - 2.5) / 8)  # the rerun's samples kept
+    # the depth model's own suite: its curve and its step are on its samples, the search's figure on step 1's
+    assert step["ResNet50-2-2-D"]["16"]["difference"] == pytest.approx((13.0 - 25.0) / 8)
+    assert prior["ResNet50-2-2-D"]["16"]["a"] == pytest.approx(200.0) and prior["ResNet50-2-2-D"]["16"]["b"] == pytest.approx(0.5)
+    assert (prior["ResNet50-2-2-D"]["16"]["predictions"]["the mini's target"]
+            == pytest.approx((200.0 / 2.0) ** 2))
+    assert result["suites"] == {"ResNet50-1": "ab" * 8, "ResNet50-2-2-D": "ef" * 8, "ResNet50-2-2-R": "ab" * 8}
     assert "| ResNet50-1 | 16 | 1,000,000 to 10,000,000 passes | -50 (" in (out / "scaling.md").read_text()
     assert result["paired"]["width"] == {}  # one width scored sample by sample: nothing to pair across widths
     with open(out / "scaling.csv") as f:
         table = {(r["model"], int(r["passes"])): r for r in csv.DictReader(f)}
-    assert len(table) == 3 + 2 and table[("ResNet50-2-2-R", 10**5)]["in_prior"] == ""
+    assert len(table) == 3 + 2 + 2 and table[("ResNet50-2-2-R", 10**5)]["in_prior"] == ""
     assert float(table[("ResNet50-2-2-R", 10**6)]["in_prior"]) == pytest.approx(0.04)  # the rerun's suite score kept
     r1 = table[("ResNet50-1", 10**7)]
     err = 40 * 1e7 ** -0.25
@@ -299,12 +315,14 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
         pytest.approx((err - 0.5, err, err + 1.0))
     assert plt.imread(out / "scaling.png").shape[0] == 1140  # two rows of panels: the suite's and the cases'
     # train summary: a line a model, from the first view whose law held its check, else the first view
-    r1, r2 = predicted_budget(out / "scaling.json", tmp_path / "none.json")
+    r1, rd, r2 = predicted_budget(out / "scaling.json", tmp_path / "none.json")
+    assert rd.startswith("predicted passes, ResNet50-2-2-D (in-prior suite): ") and "the paper's 0.2 " in rd and "unchecked" in rd
     assert r1.startswith("predicted passes, ResNet50-1 (in-prior suite): ") and "unchecked" in r1
     assert r2.startswith("predicted passes, ResNet50-2-2-R (mean of cases 1-4): ") and "its check held" in r2
     md = (out / "scaling.md").read_text()
     assert "| w10000000 | ResNet50-1 | 16 | 10,000,000 | 1 |" in md and "7 % error" in md
     assert "| in-prior suite | ResNet50-1 | 16 | 2 | 40 x passes^-0.25 |" in md
+    assert f"ResNet50-1: {'ab' * 8}; ResNet50-2-2-D: {'ef' * 8}; ResNet50-2-2-R: {'ab' * 8}." in md
     assert "| mean of cases 1-4 | ResNet50-2-2-R | 16 | 3 | 20 x passes^-0.50 | 6.2e+04 / 2.8e+04 / 4.4e+03 | 0.00632 predicted, 0.00632 measured (1.00x) |" in md
     # the output's own scaling.csv can be a source of the next fit, and gives the same fits
     again = scaling([out / "scaling.csv"], tmp_path / "again")["fits"]
@@ -322,7 +340,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     other = tmp_path / "other.csv"
     other.write_text(",".join(COLUMNS) + f"\nw32,ResNet50-1,32,1000,1.0,10.0,20.0,19.0,21.0,{'cd' * 8}\n")
     assert main(["scaling", "--runs", str(runs), str(other), "--out", str(out)]) == 2
-    assert "runs scored on 2 suites" in capsys.readouterr().err and not out.exists()
+    assert "ResNet50-1's runs scored on 2 suites" in capsys.readouterr().err and not out.exists()
     # nor does a point given twice from two suites, nor one whose suite figures disagree
     other.write_text(",".join(COLUMNS) + f"\nw16,ResNet50-1,16,{10**6},1.0,{100 - (100 - 40 * 1e6 ** -0.25)!r},1.0,0.5,1.5,")
     for suite_cell, wanted in ((f"{'cd' * 8}", "scored on suites"), ("ab" * 8, "(in-prior suite)")):

@@ -4,9 +4,11 @@
 # recipe otherwise (configs/train/mini.yaml). Scored on the paper's cases and on an in-prior suite
 # of its own (docs/mini/README.md, section 3, has the commands); about 2 h of both cores on a 2-core
 # Zen 3 EPYC in fp32. The next budgets, when the CPU-hours are there: w8-b4 (interval 0.12,
-# range 0.2), w32-b3 (0.06, 0.1), w16-b5 (0.24, 0.4).
+# range 0.2), w32-b3 (0.06, 0.1), w16-b5 (0.24, 0.4). fp32 on every CPU: every point was trained
+# in it (on CPUs without avx512_bf16, where `precision: auto` gives it), and bf16 would be another curve.
 config: mini
 models: [ResNet50-1, ResNet50-2-2-R]
+common: {trainer: {precision: 32-true}}
 variants:
   w8-b1:  {model: {width: 8},  schedule: {epochs: {interval: 0.01, range: 0.025}}}
   w8-b2:  {model: {width: 8},  schedule: {epochs: {interval: 0.03, range: 0.05}}}

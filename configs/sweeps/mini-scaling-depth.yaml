@@ -1,0 +1,17 @@
+# Scaling curve of the depth model on the mini grid: ResNet50-2-2-D (2-60 m, the 5-10 km interval)
+# at width 16 of the Table 1 class (layers [1, 1, 1, 1]) and five budgets, from an eighth of
+# make mini's 0.12 epoch to twice it, every run its own full warm-up and cosine schedule, the
+# mini recipe otherwise (configs/train/mini.yaml). A sweep of its own, beside mini-scaling.yaml's
+# step-1 and range models: a sweep trains every model it names in every variant. fp32, as every
+# point of mini-scaling.yaml was trained (on CPUs without avx512_bf16, where `auto` gives fp32),
+# so the three curves are of one precision whichever CPU runs them. Scored on the same in-prior
+# suite (docs/mini/README.md, section 3, has the commands).
+config: mini
+models: [ResNet50-2-2-D]
+common: {trainer: {precision: 32-true}}
+variants:
+  w16-b1: {model: {width: 16}, schedule: {epochs: {depth: 0.015}}}
+  w16-b2: {model: {width: 16}, schedule: {epochs: {depth: 0.03}}}
+  w16-b3: {model: {width: 16}, schedule: {epochs: {depth: 0.06}}}
+  w16-b4: {model: {width: 16}, schedule: {epochs: {depth: 0.12}}}
+  w16-b5: {model: {width: 16}, schedule: {epochs: {depth: 0.24}}}
