@@ -17,9 +17,11 @@ is given. Extrapolating a power law by orders of magnitude stays a rough guide, 
 it is printed.
 
 Runs come from sweep directories and from scaling.csv files written before (so budgets trained in
-another session join the fit). A point given twice (one model, width and passes) must read the same
-metric: the sweeps seed the weights and the data order, so a rerun reproduces its metric, and
-`reproduced` lists the points that did. A model's runs must all be scored on one suite, the samples
+another session join the fit). A point given twice (one model, width, passes and seed) must read the
+same metric: the seed (loader.seed) fixes the weights and the data order, so a rerun on the same
+CPU family reproduces its metric, and `reproduced` lists the points that did. A budget trained from
+several seeds enters its law as the seeds' mean, and `seeds` gives their spread: the part of a
+point's error that one trained network hides (the suite's intervals are over its environments). A model's runs must all be scored on one suite, the samples
 its curves and pairs compare; two models may be scored on two (`suites` names each model's).
 
 Where runs were scored on a suite sample by sample, the changes the points alone cannot tell apart
@@ -93,8 +95,12 @@ def passes_to(a: float, b: float, target: float) -> float | None:
 VIEWS = {"in_prior": "in-prior suite", "cases": "mean of cases 1-4"}  # the one to read first
 SUITE_FACTOR = "in-prior"
 #: `suite`: the start of the in-prior factor's sha256, so runs scored on two suites are not fitted as one
-COLUMNS = ("variant", "model", "width", "passes", "seconds", "cases", "in_prior", "in_prior_lo", "in_prior_hi", "suite")
+COLUMNS = ("variant", "model", "width", "seed", "passes", "seconds", "cases", "in_prior", "in_prior_lo", "in_prior_hi",
+           "suite")
 SCORES = COLUMNS[-4:]  # what a scored sweep adds to a run
+#: the columns of a scaling.csv written before runs had seeds: every run of it trained from seed 0
+#: (loader.seed's default, which no sweep before mini-scaling-seeds.yaml changed)
+UNSEEDED = tuple(c for c in COLUMNS if c != "seed")
 
 
 def suite_key(suite: dict) -> str:
@@ -135,7 +141,8 @@ def read_sweep(runs) -> list[dict]:
             scored = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())["mismatch"]
             scores = scored["factors"][SUITE_FACTOR]
             prior = (*suite_metric(r["model"], scores), suite_key(scored["suite"]))
-        rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "passes": int(r["samples"]),
+        rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "seed": cfg.seed,
+                     "passes": int(r["samples"]),
                      "seconds": float(r["seconds"]), "cases": float(cases),
                      **dict(zip(SCORES, prior)), "per_sample": per_sample(r["model"], scores, prior[-1])})
     return rows
@@ -152,16 +159,41 @@ def per_sample(model: str, scores: dict | None, suite: str | None) -> dict | Non
     return {"metric": v, "env": list(scores["env"]), "suite": suite}
 
 
-def paired(larger: dict, smaller: dict) -> dict | None:
-    """larger's in-prior metric minus smaller's on the same suite samples, with its 95 % interval over
-    environments (< 0: the larger run, in budget or width, is better); None where either was not
-    scored sample by sample or the two were scored on different samples (a suite of another seed
-    has the same environment labels, so its name is compared too)."""
+def seed_mean(runs: list[dict]) -> dict | None:
+    """The per-sample metric of one point's runs (its seeds) averaged over those scored sample by
+    sample, with the seeds it averages; None where none was, or they were scored on other samples."""
+    scored = [r for r in runs if r.get("per_sample")]
+    if not scored or any(r["per_sample"]["suite"] != scored[0]["per_sample"]["suite"]
+                         or r["per_sample"]["env"] != scored[0]["per_sample"]["env"] for r in scored):
+        return None
+    return {**scored[0]["per_sample"], "metric": np.mean([r["per_sample"]["metric"] for r in scored], axis=0),
+            "seeds": sorted(r["seed"] for r in scored)}
+
+
+def paired(larger: list[dict], smaller: list[dict]) -> dict | None:
+    """larger's in-prior metric minus smaller's on the same suite samples, each point's runs averaged
+    over its seeds (seed_mean), with its 95 % interval over environments (< 0: the larger point, in
+    budget or width, is better), and with more than one seed the change seed by seed (`by_seed`,
+    where both points have the seed: the spread the environments' interval does not hold); None
+    where either was not scored sample by sample or the two were scored on different samples (a
+    suite of another seed has the same environment labels, so its name is compared too)."""
     from infer.evaluate import paired_difference
-    a, b = larger.get("per_sample"), smaller.get("per_sample")
+    a, b = seed_mean(larger), seed_mean(smaller)
     if not a or not b or a["suite"] != b["suite"] or a["env"] != b["env"]:
         return None
-    return paired_difference(a["metric"], b["metric"], a["env"])
+    out = {**paired_difference(a["metric"], b["metric"], a["env"]), "seeds": a["seeds"]}
+    if len(a["seeds"]) > 1:
+        of = lambda runs, seed: next(r["per_sample"]["metric"] for r in runs if r["seed"] == seed and r.get("per_sample"))
+        out["by_seed"] = {str(k): float(np.mean(of(larger, k) - of(smaller, k))) for k in a["seeds"] if k in b["seeds"]}
+    return out
+
+
+def points(rows: list[dict], model: str) -> dict:
+    """width -> passes -> the runs of that point (one a seed), in ascending order of each."""
+    out = {}
+    for r in sorted((r for r in rows if r["model"] == model), key=lambda r: (r["width"], r["passes"], r["seed"])):
+        out.setdefault(r["width"], {}).setdefault(r["passes"], []).append(r)
+    return out
 
 
 def steps(rows: list[dict]) -> dict:
@@ -171,19 +203,40 @@ def steps(rows: list[dict]) -> dict:
     narrower one at the same passes."""
     out = {"budget": {}, "width": {}}
     for model in sorted({r["model"] for r in rows}):
-        # the pairs are chosen among every run, scored or not: a largest budget known only from a
+        # the pairs are chosen among every point, scored or not: a largest budget known only from a
         # scaling.csv leaves its width without a last step rather than moving the step down a budget
-        mine = [r for r in rows if r["model"] == model]
-        for width in sorted({r["width"] for r in mine}):
-            runs = sorted((r for r in mine if r["width"] == width), key=lambda r: r["passes"])
-            if len(runs) >= 2 and (d := paired(runs[-1], runs[-2])):
-                out["budget"].setdefault(model, {})[str(width)] = {"passes": [runs[-2]["passes"], runs[-1]["passes"]], **d}
-        for passes in sorted({r["passes"] for r in mine}):
-            runs = sorted((r for r in mine if r["passes"] == passes), key=lambda r: r["width"])
-            for narrower, wider in itertools.pairwise(runs):
-                if d := paired(wider, narrower):
+        mine = points(rows, model)
+        for width, by_passes in mine.items():
+            budgets = list(by_passes)
+            if len(budgets) >= 2 and (d := paired(by_passes[budgets[-1]], by_passes[budgets[-2]])):
+                out["budget"].setdefault(model, {})[str(width)] = {"passes": budgets[-2:], **d}
+        for passes in sorted({p for by_passes in mine.values() for p in by_passes}):
+            widths = [w for w in mine if passes in mine[w]]
+            for narrower, wider in itertools.pairwise(widths):
+                if d := paired(mine[wider][passes], mine[narrower][passes]):
                     out["width"].setdefault(model, {}).setdefault(str(passes), []).append(
-                        {"widths": [narrower["width"], wider["width"]], **d})
+                        {"widths": [narrower, wider], **d})
+    return out
+
+
+def seed_spread(rows: list[dict]) -> dict:
+    """model -> width -> passes -> {seeds, and per view the seeds' values, mean and sample standard
+    deviation}, for every point trained from more than one seed."""
+    out = {}
+    for model in sorted({r["model"] for r in rows}):
+        for width, by_passes in points(rows, model).items():
+            for passes, runs in by_passes.items():
+                if len(runs) < 2:
+                    continue
+                entry = {"seeds": [r["seed"] for r in runs]}
+                for view in VIEWS:
+                    v = [r[view] for r in runs if r[view] is not None]
+                    if len(v) >= 2:
+                        entry[view] = {"values": v, "mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1))}
+                if "in_prior" in entry:  # what one run's interval says, beside what the seeds say
+                    entry["in_prior"]["half_width"] = float(np.mean([(r["in_prior_hi"] - r["in_prior_lo"]) / 2
+                                                                     for r in runs if r["in_prior"] is not None]))
+                out.setdefault(model, {}).setdefault(str(width), {})[str(passes)] = entry
     return out
 
 
@@ -191,14 +244,15 @@ def read_table(path) -> list[dict]:
     """The rows of a scaling.csv this command wrote before (in-prior cells empty where not scored)."""
     with open(path) as f:
         reader = csv.DictReader(f)
-        if tuple(reader.fieldnames or ()) != COLUMNS:
+        if tuple(reader.fieldnames or ()) not in (COLUMNS, UNSEEDED):
             raise ConfigError("--runs", str(path), f"a scaling.csv with the columns {','.join(COLUMNS)}")
         rows = list(reader)
     bad = [r for r in rows if r["model"] not in METRIC]
     if bad:
         raise ConfigError("--runs", f"{path}: model {bad[0]['model']}", f"runs of {sorted(METRIC)}")
     number = lambda v: float(v) if v else None
-    return [{"variant": r["variant"], "model": r["model"], "width": int(r["width"]), "passes": int(r["passes"]),
+    return [{"variant": r["variant"], "model": r["model"], "width": int(r["width"]), "seed": int(r.get("seed", 0)),
+             "passes": int(r["passes"]),
              "seconds": float(r["seconds"]), "cases": float(r["cases"]),
              **{c: number(r[c]) for c in SCORES[:-1]}, "suite": r["suite"] or None, "per_sample": None} for r in rows]
 
@@ -210,27 +264,27 @@ def read_runs(sources) -> tuple[list[dict], list[dict]]:
     rows, seen, reproduced = [], {}, []
     for source in sources:
         for r in (read_table(source) if Path(source).is_file() else read_sweep(source)):
-            key = (r["model"], r["width"], r["passes"])
+            key = (r["model"], r["width"], r["passes"], r["seed"])
             if key not in seen:
                 seen[key] = r
                 rows.append(r)
                 continue
             first = seen[key]
             if first["suite"] and r["suite"] and first["suite"] != r["suite"]:
-                raise ConfigError("--runs", f"{r['model']} width {r['width']} at {r['passes']} passes scored on "
+                raise ConfigError("--runs", f"{r['model']} width {r['width']} at {r['passes']} passes from seed {r['seed']} scored on "
                                   f"suites {first['suite']} and {r['suite']}",
                                   "runs scored on one suite (the in-prior figures of two suites are not one curve)")
             both = [v for v in VIEWS if first[v] is not None and r[v] is not None]
             if all(np.isclose(first[v], r[v], rtol=1e-9, atol=0) for v in both):
-                reproduced.append({"model": r["model"], "width": r["width"], "passes": r["passes"],
+                reproduced.append({"model": r["model"], "width": r["width"], "passes": r["passes"], "seed": r["seed"],
                                    **{v: r[v] for v in both}})
                 for c in (*SCORES, "per_sample"):  # a rerun may add the suite's scores
                     first[c] = first[c] if first[c] is not None else r[c]
                 continue
             v = next(v for v in both if not np.isclose(first[v], r[v], rtol=1e-9, atol=0))
-            raise ConfigError("--runs", f"{r['model']} width {r['width']} at {r['passes']} passes reads "
-                              f"{first[v]:.6g} and {r[v]:.6g} ({VIEWS[v]})",
-                              "one run per model, width and passes, or reruns that reproduce it")
+            raise ConfigError("--runs", f"{r['model']} width {r['width']} at {r['passes']} passes from seed {r['seed']} "
+                              f"reads {first[v]:.6g} and {r[v]:.6g} ({VIEWS[v]})",
+                              "one run per model, width, passes and seed, or reruns that reproduce it")
     if not rows:
         raise ConfigError("--runs", [str(s) for s in sources], f"runs of {sorted(METRIC)}")
     for model, suites in suites_of(rows).items():
@@ -252,20 +306,21 @@ def power_law(pts) -> tuple[float, float]:
 
 
 def fit(rows: list[dict], view: str = "cases") -> dict:
-    """model -> width -> {runs, target, a, b, predicted_passes (at the paper's best case), predictions
-    (at every target), and with three budgets or more log_rms and holdout}, on one view of the metric
-    (VIEWS); rows without it are left out."""
+    """model -> width -> {runs, budgets, target, a, b, predicted_passes (at the paper's best case),
+    predictions (at every target), and with three budgets or more log_rms and holdout}, on one view
+    of the metric (VIEWS), each budget's runs (its seeds) entering as their mean; rows without the
+    view are left out."""
     goals, fits = targets(), {}
     rows = [r for r in rows if r[view] is not None]
     for model in sorted({r["model"] for r in rows}):
-        for width in sorted({r["width"] for r in rows if r["model"] == model}):
-            pts = sorted((r["passes"], r[view]) for r in rows if r["model"] == model and r["width"] == width)
-            entry = {"runs": len(pts), "target": goals[model][BEST]}
-            if len({p for p, _ in pts}) >= 2 and all(m > 0 for _, m in pts):
+        for width, by_passes in points(rows, model).items():
+            pts = [(p, float(np.mean([r[view] for r in runs]))) for p, runs in by_passes.items()]
+            entry = {"runs": sum(map(len, by_passes.values())), "budgets": len(pts), "target": goals[model][BEST]}
+            if len(pts) >= 2 and all(m > 0 for _, m in pts):
                 a, b = power_law(pts)
                 predictions = {name: passes_to(a, b, t) for name, t in goals[model].items()}
                 entry.update(a=a, b=b, predicted_passes=predictions[BEST], predictions=predictions)
-                if len({p for p, _ in pts}) >= 3:
+                if len(pts) >= 3:
                     resid = np.log([m for _, m in pts]) - np.log([a * p ** -b for p, _ in pts])
                     (last, measured), rest = pts[-1], [q for q in pts if q[0] < pts[-1][0]]
                     ha, hb = power_law(rest)
@@ -331,14 +386,14 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     plt.close(fig)
 
 
-def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suites: dict) -> str:
+def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suites: dict, spread: dict) -> str:
     """OUT/scaling.md: the runs, and each view's laws with their checks."""
     fmt = lambda v: "" if v is None else f"{v:.3g}"
-    lines = ["| variant | model | width | passes | seconds | mean of cases 1-4 | in-prior suite (95 %) |",
-             "|---|---|---|---|---|---|---|"]
-    for r in sorted(rows, key=lambda r: (r["model"], r["width"], r["passes"])):
+    lines = ["| variant | model | width | seed | passes | seconds | mean of cases 1-4 | in-prior suite (95 %) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["model"], r["width"], r["passes"], r["seed"])):
         prior = "" if r["in_prior"] is None else f"{r['in_prior']:.3g} ({r['in_prior_lo']:.3g}-{r['in_prior_hi']:.3g})"
-        lines.append(f"| {r['variant']} | {r['model']} | {r['width']} | {r['passes']:,} | {r['seconds']:.0f} | "
+        lines.append(f"| {r['variant']} | {r['model']} | {r['width']} | {r['seed']} | {r['passes']:,} | {r['seconds']:.0f} | "
                      f"{fmt(r['cases'])} | {prior} |")
     lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC) + ".", ""]
     named = {m: v[0] for m, v in suites.items() if v}
@@ -348,7 +403,7 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
     if mfp:
         lines += [(f"Exhaustive MFP over the same replicas on the in-prior suite: ResNet50-1's question, "
                    f"{mfp['ResNet50-1']:.3g} % error ({mfp['ResNet50-1_ci95'][0]:.3g}-{mfp['ResNet50-1_ci95'][1]:.3g})."), ""]
-    lines += [("| view | model | width | runs | law | passes to " + " / ".join(next(iter(targets().values())))
+    lines += [("| view | model | width | budgets | law | passes to " + " / ".join(next(iter(targets().values())))
                + " | check: the law without the largest budget, at it |"), "|---|---|---|---|---|---|---|"]
     for view, by_model in fits.items():
         for model, by_width in by_model.items():
@@ -358,8 +413,10 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
                 h = f.get("holdout")
                 check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
                          if h else "")
-                lines.append(f"| {VIEWS[view]} | {model} | {width} | {f['runs']} | {law} | {pred} | {check} |")
-    change = lambda c: f"{c['difference']:+.3g} ({c['ci95'][0]:+.3g} to {c['ci95'][1]:+.3g})"
+                n = f"{f['budgets']}" + ("" if f["runs"] == f["budgets"] else f" ({f['runs']} runs)")
+                lines.append(f"| {VIEWS[view]} | {model} | {width} | {n} | {law} | {pred} | {check} |")
+    change = lambda c: f"{c['difference']:+.3g} ({c['ci95'][0]:+.3g} to {c['ci95'][1]:+.3g})" + (
+        "; seed by seed " + ", ".join(f"{v:+.3g}" for v in c["by_seed"].values()) if c.get("by_seed") else "")
     rows_of = [(model, width, f"{c['passes'][0]:,} to {c['passes'][1]:,} passes", change(c))
                for model, by_width in changes["budget"].items()
                for width, c in sorted(by_width.items(), key=lambda kv: int(kv[0]))]
@@ -371,6 +428,19 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
                        "one before, then each width against the next narrower at the same passes."), "",
                   "| model | width | passes | change in the metric |", "|---|---|---|---|"]
         lines += [f"| {' | '.join(r)} |" for r in rows_of]
+    seeded = [(model, width, passes, e) for model, by_width in spread.items() for width, by_passes in by_width.items()
+              for passes, e in by_passes.items()]
+    if seeded:
+        cell = lambda e: "" if e is None else (f"{e['mean']:.3g} (sd {e['sd']:.2g}; " + ", ".join(f"{v:.3g}" for v in e["values"])
+                                                 + ")")
+        lines += ["", ("Points trained from several seeds (loader.seed: the initial weights and the data order; the "
+                       "laws take their mean): the spread between trained networks, beside one run's 95 % interval "
+                       "over the suite's environments (its half-width, the mean over the seeds)."), "",
+                  "| model | width | passes | seeds | mean of cases 1-4 | in-prior suite | one run's in-prior half-width |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {model} | {width} | {int(passes):,} | {len(e['seeds'])} | {cell(e.get('cases'))} | "
+                  f"{cell(e.get('in_prior'))} | {fmt(e.get('in_prior', {}).get('half_width'))} |"
+                  for model, width, passes, e in seeded]
     return "\n".join(lines) + "\n"
 
 
@@ -403,11 +473,11 @@ def scaling(runs, out) -> dict:
     w.writerow(COLUMNS)
     w.writerows([["" if r[c] is None else r[c] for c in COLUMNS] for r in rows])
     write_text(out / "scaling.csv", buf.getvalue())
-    changes = steps(rows)
+    changes, spread = steps(rows), seed_spread(rows)
     result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "paired": changes, "reproduced": reproduced,
-              "suites": {m: next(iter(v), None) for m, v in suites.items()},
+              "suites": {m: next(iter(v), None) for m, v in suites.items()}, "seeds": spread,
               "paper_passes": paper_passes(), "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)
-    write_text(out / "scaling.md", markdown(rows, fits, mfp, changes, suites))
+    write_text(out / "scaling.md", markdown(rows, fits, mfp, changes, suites, spread))
     plot(rows, fits, mfp, out / "scaling.png")
     return result

@@ -221,9 +221,9 @@ def test_paired_changes_pair_budgets_within_a_width_and_widths_at_equal_passes()
     from oceanloc.scaling import steps
     env = [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9]
     base = np.linspace(10.0, 20.0, len(env))
-    run = lambda width, passes, shift, suite="s7": {"model": "ResNet50-1", "width": width, "passes": passes,
+    run = lambda width, passes, shift, suite="s7": {"model": "ResNet50-1", "width": width, "passes": passes, "seed": 0,
                                                    "per_sample": {"metric": base + shift, "env": env, "suite": suite}}
-    csv_row = lambda width, passes: {"model": "ResNet50-1", "width": width, "passes": passes, "per_sample": None}
+    csv_row = lambda width, passes: {"model": "ResNet50-1", "width": width, "passes": passes, "seed": 0, "per_sample": None}
     rows = [run(8, 10, 0.0), run(8, 20, -2.0), run(8, 40, -3.0), run(16, 10, -1.0), run(16, 20, -4.0),
             run(32, 20, -5.0, suite="s8"), csv_row(32, 10),
             run(64, 10, -9.0), run(64, 20, -9.0), csv_row(64, 40)]
@@ -251,7 +251,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     import matplotlib.pyplot as plt
 
     from oceanloc.cli import main
-    from oceanloc.scaling import COLUMNS, scaling
+    from oceanloc.scaling import COLUMNS, UNSEEDED, scaling
     from train.summary import predicted_budget
     earlier, runs = tmp_path / "earlier.csv", tmp_path / "runs"
     (runs / "configs").mkdir(parents=True)
@@ -259,7 +259,8 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     law = {p: 20.0 * p ** -0.5 for p in (10**5, 10**6, 10**7)}
     suite = {"seed": 7, "sha256": {"in-prior": "ab" * 32}}
     depth_suite = {"seed": 7, "sha256": {"in-prior": "ef" * 32}}  # one seed's samples, drawn on another CPU
-    earlier.write_text(",".join(COLUMNS) + "\n" + "".join(
+    # written before runs had seeds: its runs are seed 0's
+    earlier.write_text(",".join(UNSEEDED) + "\n" + "".join(
         f"w16-{p},ResNet50-2-2-R,16,{p},1.0,{law[p]!r},,,,\n" for p in (10**5, 10**6)))
     sweep = ["variant,model,steps,samples,seconds,case1,case2,case3,case4,mm:in-prior"]
     for p in (10**6, 10**7):
@@ -320,7 +321,7 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     assert r1.startswith("predicted passes, ResNet50-1 (in-prior suite): ") and "unchecked" in r1
     assert r2.startswith("predicted passes, ResNet50-2-2-R (mean of cases 1-4): ") and "its check held" in r2
     md = (out / "scaling.md").read_text()
-    assert "| w10000000 | ResNet50-1 | 16 | 10,000,000 | 1 |" in md and "7 % error" in md
+    assert "| w10000000 | ResNet50-1 | 16 | 0 | 10,000,000 | 1 |" in md and "7 % error" in md
     assert "| in-prior suite | ResNet50-1 | 16 | 2 | 40 x passes^-0.25 |" in md
     assert f"ResNet50-1: {'ab' * 8}; ResNet50-2-2-D: {'ef' * 8}; ResNet50-2-2-R: {'ab' * 8}." in md
     assert "| mean of cases 1-4 | ResNet50-2-2-R | 16 | 3 | 20 x passes^-0.50 | 6.2e+04 / 2.8e+04 / 4.4e+03 | 0.00632 predicted, 0.00632 measured (1.00x) |" in md
@@ -338,11 +339,11 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     # runs scored on another suite do not join the fit
     (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
     other = tmp_path / "other.csv"
-    other.write_text(",".join(COLUMNS) + f"\nw32,ResNet50-1,32,1000,1.0,10.0,20.0,19.0,21.0,{'cd' * 8}\n")
+    other.write_text(",".join(COLUMNS) + f"\nw32,ResNet50-1,32,0,1000,1.0,10.0,20.0,19.0,21.0,{'cd' * 8}\n")
     assert main(["scaling", "--runs", str(runs), str(other), "--out", str(out)]) == 2
     assert "ResNet50-1's runs scored on 2 suites" in capsys.readouterr().err and not out.exists()
     # nor does a point given twice from two suites, nor one whose suite figures disagree
-    other.write_text(",".join(COLUMNS) + f"\nw16,ResNet50-1,16,{10**6},1.0,{100 - (100 - 40 * 1e6 ** -0.25)!r},1.0,0.5,1.5,")
+    other.write_text(",".join(COLUMNS) + f"\nw16,ResNet50-1,16,0,{10**6},1.0,{100 - (100 - 40 * 1e6 ** -0.25)!r},1.0,0.5,1.5,")
     for suite_cell, wanted in ((f"{'cd' * 8}", "scored on suites"), ("ab" * 8, "(in-prior suite)")):
         other.write_text(other.read_text().rsplit(",", 1)[0] + f",{suite_cell}\n")
         assert main(["scaling", "--runs", str(runs), str(other), "--out", str(out)]) == 2
@@ -351,6 +352,61 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
     earlier.write_text("variant,model,passes,metric\nw16,ResNet50-2-2-R,10,1.0\n")
     assert main(["scaling", "--runs", str(earlier), "--out", str(out)]) == 2
     assert "a scaling.csv with the columns" in capsys.readouterr().err and not out.exists()
+
+
+def test_points_from_several_seeds_enter_the_law_as_their_mean_and_give_their_spread(tmp_path):
+    """A budget trained from three seeds (loader.seed in the variant's config) is three runs, not a
+    point given twice: the law is fitted on each budget's mean, the seeds' spread is reported beside
+    one run's interval, and the paired step averages the seeds sample by sample and gives each
+    seed's change; train summary ranks widths by budgets, not runs."""
+    from oceanloc.scaling import scaling
+    from train.summary import predicted_budget
+    runs = tmp_path / "runs"
+    (runs / "configs").mkdir(parents=True)
+    suite = {"seed": 7, "sha256": {"in-prior": "ab" * 32}}
+    env = [0, 0, 1, 1, 2, 2]
+    sweep = ["variant,model,steps,samples,seconds,case1,case2,case3,case4,mm:in-prior"]
+    offsets = {0: 0.9, 1: 1.0, 2: 1.1}  # each seed's factor on the law: the mean of the three is the law
+    # width 16: three budgets from three seeds each; width 8: four budgets from one seed, which train
+    # summary must prefer (more budgets test a law, more seeds of the same budgets do not)
+    grid = [(width, p, seed, k) for width, budgets, seeds in ((16, (10**5, 10**6, 10**7), offsets),
+                                                            (8, (10**5, 10**6, 10**7, 10**8), {0: 2.0}))
+            for p in budgets for seed, k in seeds.items()]
+    for width, p, seed, k in grid:
+        name = f"w{width}-b{p}-s{seed}"
+        (runs / "configs" / f"{name}.yaml").write_text(
+            f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: {width}}}\nloader: {{seed: {seed}}}\n")
+        mae = k * 20.0 * p ** -0.5
+        sweep.append(f"{name},ResNet50-2-2-D,1,{p},1.0" + f",{mae!r}" * 5)
+        error = [mae * e for e in (1.0, -1.0, 0.5, -1.5, 1.5, -0.5)]  # |error| averages to mae
+        (runs / name / "ResNet50-2-2-D").mkdir(parents=True)
+        (runs / name / "ResNet50-2-2-D" / "sweep.json").write_text(json.dumps({"mismatch": {"suite": suite, "factors": {
+            "in-prior": {"depth_mae_m": mae, "depth_mae_m_ci95": [0.8 * mae, 1.3 * mae], "env": env, "error": error}}}}))
+    (runs / "sweep.csv").write_text("\n".join(sweep) + "\n")
+    out = tmp_path / "out"
+    result = scaling(runs, out)
+    f = result["fits"]["in_prior"]["ResNet50-2-2-D"]["16"]
+    assert (f["runs"], f["budgets"]) == (9, 3) and f["a"] == pytest.approx(20.0) and f["b"] == pytest.approx(0.5)
+    assert f["holdout"]["ratio"] == pytest.approx(1.0)
+    spread = result["seeds"]["ResNet50-2-2-D"]["16"]["1000000"]
+    assert spread["seeds"] == [0, 1, 2] and spread["in_prior"]["values"] == pytest.approx([0.018, 0.02, 0.022])
+    assert spread["in_prior"]["sd"] == pytest.approx(0.002) and spread["in_prior"]["half_width"] == pytest.approx(0.25 * 0.02)
+    assert set(result["seeds"]["ResNet50-2-2-D"]) == {"16"}  # width 8 has one seed a budget
+    assert result["fits"]["in_prior"]["ResNet50-2-2-D"]["8"]["budgets"] == 4
+    step = result["paired"]["budget"]["ResNet50-2-2-D"]["16"]
+    assert step["passes"] == [10**6, 10**7] and step["seeds"] == [0, 1, 2]
+    assert step["difference"] == pytest.approx(20.0 * (1e7 ** -0.5 - 1e6 ** -0.5))  # the seeds' mean
+    assert list(step["by_seed"].values()) == pytest.approx([k * 20.0 * (1e7 ** -0.5 - 1e6 ** -0.5) for k in offsets.values()])
+    md = (out / "scaling.md").read_text()
+    assert "| in-prior suite | ResNet50-2-2-D | 16 | 3 (9 runs) | 20 x passes^-0.50 |" in md
+    assert "| ResNet50-2-2-D | 16 | 1,000,000 | 3 | 0.02 (sd 0.002; 0.018, 0.02, 0.022) | 0.02 (sd 0.002; 0.018, 0.02, 0.022) | 0.005 |" in md
+    assert "; seed by seed -0.0123, -0.0137, -0.015 |" in md
+    (line,) = predicted_budget(out / "scaling.json", tmp_path / "none.json")
+    assert "(in-prior suite)" in line and "at width 8 " in line and "4 runs" in line
+    # several curves' files: a model from the first that has it, a missing file passed over
+    assert predicted_budget([tmp_path / "none.json", out / "scaling.json", out / "scaling.json"], tmp_path / "none.json") == [line]
+    (none,) = predicted_budget([tmp_path / "a.json", tmp_path / "b.json"], tmp_path / "none.json")
+    assert none.startswith("predicted passes: no scaling curves yet (") and "b.json" in none
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.yaml")))

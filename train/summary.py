@@ -9,9 +9,11 @@ from pathlib import Path
 from train.config import TrainConfig
 
 
-#: what the mini's scaling curves predict (python -m oceanloc scaling) and what a GPU trains at
-#: (bench/train_gpu.py, the fit path): data files of the checkout, read where they exist
-SCALING = Path(__file__).resolve().parents[1] / "docs" / "mini" / "scaling" / "scaling.json"
+#: what the mini's scaling curves predict (python -m oceanloc scaling: the step-1 and range models',
+#: then the depth model's, a sweep of its own) and what a GPU trains at (bench/train_gpu.py, the fit
+#: path): data files of the checkout, read where they exist
+_CURVES = Path(__file__).resolve().parents[1] / "docs" / "mini" / "scaling"
+SCALING = (_CURVES / "scaling.json", _CURVES / "depth" / "scaling.json")
 GPU_RATE = Path(__file__).resolve().parents[1] / "bench" / "results" / "train_gpu.json"
 
 
@@ -36,22 +38,36 @@ def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
     """A line per model on the sample passes the scaling curves predict for the paper's numbers and,
     once a GPU rate is measured, the GPU-hours they take: from the best-tested width (the most
     budgets, ties to the wider) of the first view (in the order the curves list them) whose law held
-    its check, else of the first view with a prediction."""
-    if not Path(scaling).is_file():
-        return [f"predicted passes: no scaling curves yet ({scaling}: python -m oceanloc scaling)"]
-    written = json.loads(Path(scaling).read_text())
-    fits, views = written["fits"], written.get("views", {})  # view -> its words, in the order to read them
+    its check, else of the first view with a prediction. `scaling`: one scaling.json or several, a
+    model taken from the first that has it."""
+    files = [Path(scaling)] if isinstance(scaling, str | Path) else [Path(f) for f in scaling]
+    found = [f for f in files if f.is_file()]
+    if not found:
+        return [f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"]
     rate = None
     if Path(gpu).is_file():
         fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
         rate = max((c["samples_per_s"] for c in fitted), default=None)
+    lines, done_models = [], set()
+    for path in found:
+        written = json.loads(path.read_text())
+        models = sorted({m for by_model in written["fits"].values() for m in by_model} - done_models)
+        done_models |= set(models)
+        lines += _predicted(written, models, path, rate, gpu)
+    return lines
+
+
+def _predicted(written: dict, models: list[str], scaling: Path, rate: float | None, gpu) -> list[str]:
+    """predicted_budget's lines for `models` from one scaling.json."""
+    fits, views = written["fits"], written.get("views", {})  # view -> its words, in the order to read them
     lines = []
-    for model in sorted({m for by_model in fits.values() for m in by_model}):
+    for model in models:
         best = []  # (view, width, law): each view's best-tested law with a prediction
         for view, by_model in fits.items():
             done = [(int(w), f) for w, f in by_model.get(model, {}).items() if f.get("predicted_passes")]
             if done:
-                best.append((view, *max(done, key=lambda wf: (wf[1]["runs"], wf[0]))))
+                # a scaling.json written before runs had seeds counts its budgets as runs
+                best.append((view, *max(done, key=lambda wf: (wf[1].get("budgets", wf[1]["runs"]), wf[0]))))
         if not best:
             lines.append(f"predicted passes, {model}: none (no width's metric falls with passes)")
             continue

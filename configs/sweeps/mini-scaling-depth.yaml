@@ -15,3 +15,7 @@ variants:
   w16-b3: {model: {width: 16}, schedule: {epochs: {depth: 0.06}}}
   w16-b4: {model: {width: 16}, schedule: {epochs: {depth: 0.12}}}
   w16-b5: {model: {width: 16}, schedule: {epochs: {depth: 0.24}}}
+  # make mini's budget from two more seeds (the initial weights and the data order): the spread
+  # one training run's point carries (mini-scaling-seeds.yaml does it for the other two models)
+  w16-b4-s1: {model: {width: 16}, schedule: {epochs: {depth: 0.12}}, loader: {seed: 1}}
+  w16-b4-s2: {model: {width: 16}, schedule: {epochs: {depth: 0.12}}, loader: {seed: 2}}
