@@ -4,8 +4,9 @@ for, one power law per width, and the passes each law predicts for the paper's n
 
 The metric is what the paper reports for the model, in two views (VIEWS): the mean over cases 1-4,
 and the in-prior factor of a mismatch suite where the sweep was scored on one (--mismatch). ResNet50-1's step-1
-error (100 - accuracy, %), ResNet50-2-2-R's range MAE (km) and ResNet50-2-2-D's depth MAE (m). Per width, a least-squares line in
-log-log, metric = a * passes^-b, over that width's runs; the passes it predicts for the paper's
+error (100 - accuracy, %), ResNet50-2-2-R's range MAE (km) and ResNet50-2-2-D's depth MAE (m). Per
+width, a least-squares line in log-log, metric = a * passes^-b, over that width's budgets (each one
+point, the mean over the seeds it was trained from, however many); the passes it predicts for the paper's
 best numbers (97.9 % step-1 accuracy, i.e. a 2.1 % error, 0.08 km and 0.2 m: Figs. 7 and 8, cases
 1-2, case 1 and cases 2-3), reached here by the mean of the four cases, are (a / target)^(1/b). A width with fewer
 than two budgets, or whose metric does not fall with passes (b <= 0), gets no prediction.
@@ -50,6 +51,7 @@ from datagen.common.files import write_json, write_text
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
           "ResNet50-2-2-R": ("range MAE km", lambda mae: mae),
           "ResNet50-2-2-D": ("depth MAE m", lambda mae: mae)}
+MAE_KEY = {"ResNet50-2-2-R": "range_mae_km", "ResNet50-2-2-D": "depth_mae_m"}  # the step-2 models' suite scores
 
 
 def paper_passes() -> dict:
@@ -74,8 +76,8 @@ def targets() -> dict:
     acc = PAPER["step1_accuracy_percent"]
     out = {"ResNet50-1": {BEST: 100.0 - max(acc.values()), "the paper's four-case mean": 100.0 - np.mean(list(acc.values())),
                           "the mini's target": 100.0 - 95.0}}
-    for model, key, mini in (("ResNet50-2-2-R", "range_mae_km", 0.3), ("ResNet50-2-2-D", "depth_mae_m", 2.0)):
-        mae = PAPER[key]
+    for model, mini in (("ResNet50-2-2-R", 0.3), ("ResNet50-2-2-D", 2.0)):
+        mae = PAPER[MAE_KEY[model]]
         out[model] = {BEST: min(mae.values()), "the paper's four-case mean": float(np.mean(list(mae.values()))),
                       "the mini's target": mini}
     return out
@@ -115,7 +117,7 @@ def suite_metric(model: str, scores: dict) -> tuple[float, float, float]:
     if model == "ResNet50-1":
         lo, hi = scores["step1_accuracy_ci95"]
         return f(scores["step1_accuracy_percent"]), f(hi), f(lo)
-    key = "range_mae_km" if "range_mae_km" in scores else "depth_mae_m"
+    key = MAE_KEY[model]
     return scores[key], *scores[f"{key}_ci95"]
 
 
@@ -159,32 +161,25 @@ def per_sample(model: str, scores: dict | None, suite: str | None) -> dict | Non
     return {"metric": v, "env": list(scores["env"]), "suite": suite}
 
 
-def seed_mean(runs: list[dict]) -> dict | None:
-    """The per-sample metric of one point's runs (its seeds) averaged over those scored sample by
-    sample, with the seeds it averages; None where none was, or they were scored on other samples."""
-    scored = [r for r in runs if r.get("per_sample")]
-    if not scored or any(r["per_sample"]["suite"] != scored[0]["per_sample"]["suite"]
-                         or r["per_sample"]["env"] != scored[0]["per_sample"]["env"] for r in scored):
-        return None
-    return {**scored[0]["per_sample"], "metric": np.mean([r["per_sample"]["metric"] for r in scored], axis=0),
-            "seeds": sorted(r["seed"] for r in scored)}
-
-
 def paired(larger: list[dict], smaller: list[dict]) -> dict | None:
-    """larger's in-prior metric minus smaller's on the same suite samples, each point's runs averaged
-    over its seeds (seed_mean), with its 95 % interval over environments (< 0: the larger point, in
-    budget or width, is better), and with more than one seed the change seed by seed (`by_seed`,
-    where both points have the seed: the spread the environments' interval does not hold); None
-    where either was not scored sample by sample or the two were scored on different samples (a
-    suite of another seed has the same environment labels, so its name is compared too)."""
+    """larger's in-prior metric minus smaller's on the same suite samples, over the seeds both points
+    were trained from and scored sample by sample on (`seeds`; each point's runs of them averaged
+    sample by sample, so a seed's own network is on both sides), with its 95 % interval over
+    environments (< 0: the larger point, in budget or width, is better), and with two seeds or more
+    the change seed by seed (`by_seed`: the spread the environments' interval does not hold); None
+    where no seed is shared so, or the two were scored on different samples (a suite of another seed
+    has the same environment labels, so its name is compared too)."""
     from infer.evaluate import paired_difference
-    a, b = seed_mean(larger), seed_mean(smaller)
-    if not a or not b or a["suite"] != b["suite"] or a["env"] != b["env"]:
+    scored = lambda runs: {r["seed"]: r["per_sample"] for r in runs if r.get("per_sample")}
+    a, b = scored(larger), scored(smaller)
+    seeds = sorted(set(a) & set(b))
+    first = a[seeds[0]] if seeds else None
+    if not seeds or any(x[k]["suite"] != first["suite"] or x[k]["env"] != first["env"] for x in (a, b) for k in seeds):
         return None
-    out = {**paired_difference(a["metric"], b["metric"], a["env"]), "seeds": a["seeds"]}
-    if len(a["seeds"]) > 1:
-        of = lambda runs, seed: next(r["per_sample"]["metric"] for r in runs if r["seed"] == seed and r.get("per_sample"))
-        out["by_seed"] = {str(k): float(np.mean(of(larger, k) - of(smaller, k))) for k in a["seeds"] if k in b["seeds"]}
+    mean = lambda x: np.mean([x[k]["metric"] for k in seeds], axis=0)
+    out = {**paired_difference(mean(a), mean(b), first["env"]), "seeds": seeds}
+    if len(seeds) > 1:
+        out["by_seed"] = {str(k): float(np.mean(a[k]["metric"] - b[k]["metric"])) for k in seeds}
     return out
 
 
@@ -220,8 +215,10 @@ def steps(rows: list[dict]) -> dict:
 
 
 def seed_spread(rows: list[dict]) -> dict:
-    """model -> width -> passes -> {seeds, and per view the seeds' values, mean and sample standard
-    deviation}, for every point trained from more than one seed."""
+    """model -> width -> passes -> {seeds, and per view `values` (seed -> metric), their mean and
+    sample standard deviation (sd), and on the suite `se`, one run's standard error over the suite's
+    environments (its 95 % interval's half-width / 1.96, the mean over the seeds: what one run's
+    interval holds, beside the sd it does not)}, for every point trained from more than one seed."""
     out = {}
     for model in sorted({r["model"] for r in rows}):
         for width, by_passes in points(rows, model).items():
@@ -230,12 +227,13 @@ def seed_spread(rows: list[dict]) -> dict:
                     continue
                 entry = {"seeds": [r["seed"] for r in runs]}
                 for view in VIEWS:
-                    v = [r[view] for r in runs if r[view] is not None]
+                    v = {str(r["seed"]): r[view] for r in runs if r[view] is not None}
                     if len(v) >= 2:
-                        entry[view] = {"values": v, "mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1))}
-                if "in_prior" in entry:  # what one run's interval says, beside what the seeds say
-                    entry["in_prior"]["half_width"] = float(np.mean([(r["in_prior_hi"] - r["in_prior_lo"]) / 2
-                                                                     for r in runs if r["in_prior"] is not None]))
+                        entry[view] = {"values": v, "mean": float(np.mean(list(v.values()))),
+                                       "sd": float(np.std(list(v.values()), ddof=1))}
+                if "in_prior" in entry:
+                    entry["in_prior"]["se"] = float(np.mean([(r["in_prior_hi"] - r["in_prior_lo"]) / 2 / 1.96
+                                                             for r in runs if r["in_prior"] is not None]))
                 out.setdefault(model, {}).setdefault(str(width), {})[str(passes)] = entry
     return out
 
@@ -397,7 +395,7 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
                      f"{fmt(r['cases'])} | {prior} |")
     lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC) + ".", ""]
     named = {m: v[0] for m, v in suites.items() if v}
-    if len(set(named.values())) > 1:  # one seed's samples, bit for bit only where one CPU family drew them
+    if len(set(named.values())) > 1:  # named where they differ: one seed's samples, bit for bit only where one CPU family drew them
         lines += [("Each model's runs were scored on one suite, the models on more than one (the start of each "
                    "suite's in-prior sha256): " + "; ".join(f"{m}: {k}" for m, k in named.items()) + "."), ""]
     if mfp:
@@ -431,23 +429,25 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
     seeded = [(model, width, passes, e) for model, by_width in spread.items() for width, by_passes in by_width.items()
               for passes, e in by_passes.items()]
     if seeded:
-        cell = lambda e: "" if e is None else (f"{e['mean']:.3g} (sd {e['sd']:.2g}; " + ", ".join(f"{v:.3g}" for v in e["values"])
-                                                 + ")")
-        lines += ["", ("Points trained from several seeds (loader.seed: the initial weights and the data order; the "
-                       "laws take their mean): the spread between trained networks, beside one run's 95 % interval "
-                       "over the suite's environments (its half-width, the mean over the seeds)."), "",
-                  "| model | width | passes | seeds | mean of cases 1-4 | in-prior suite | one run's in-prior half-width |",
+        cell = lambda e: "" if e is None else (f"{e['mean']:.3g} (sd {e['sd']:.2g}; " + ", ".join(
+            f"seed {k}: {v:.3g}" for k, v in e["values"].items()) + ")")
+        lines += ["", ("Points trained from several seeds (loader.seed: the initial weights and the data order; each "
+                       "law takes their mean): the standard deviation between trained networks, beside one run's "
+                       "standard error over the suite's environments (its 95 % interval's half-width / 1.96, the "
+                       "mean over the seeds), which is all one run's interval holds."), "",
+                  "| model | width | passes | seeds | mean of cases 1-4 | in-prior suite | one run's in-prior standard error |",
                   "|---|---|---|---|---|---|---|"]
         lines += [f"| {model} | {width} | {int(passes):,} | {len(e['seeds'])} | {cell(e.get('cases'))} | "
-                  f"{cell(e.get('in_prior'))} | {fmt(e.get('in_prior', {}).get('half_width'))} |"
+                  f"{cell(e.get('in_prior'))} | {fmt(e.get('in_prior', {}).get('se'))} |"
                   for model, width, passes, e in seeded]
     return "\n".join(lines) + "\n"
 
 
 def mfp_in_prior(sources, suite: str | None) -> dict | None:
     """The exhaustive search's step-1 error % on the runs' in-prior samples, from a sweep's
-    OUT/mfp-mismatch.json (oceanloc.sweep) on that suite, where a source has one (the range models
-    answer inside their interval, which the search is not told, so it has no figure beside them)."""
+    OUT/mfp-mismatch.json (oceanloc.sweep) on that suite, where a source has one (the step-2 models,
+    range and depth, answer inside their interval, which the search is not told, so it has no figure
+    beside them)."""
     for source in sources:
         path = Path(source) / "mfp-mismatch.json"
         if suite and path.is_file():

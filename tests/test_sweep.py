@@ -198,7 +198,7 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     assert plt.imread(out / "scaling.png").shape[0] == 570 and (out / "scaling.csv").is_file()  # one row: the cases
     lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
     assert len(lines) == 3 and all("(mean of cases 1-4)" in line and "no GPU rate measured yet" in line for line in lines)
-    assert all("at width 16 " in line and "3 runs; its check held: without its largest budget" in line for line in lines)
+    assert all("at width 16 " in line and "3 budgets; its check held: without its largest budget" in line for line in lines)
     gpu = tmp_path / "gpu.json"
     gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
     line = next(s for s in predicted_budget(out / "scaling.json", gpu) if "ResNet50-2-2-R" in s)
@@ -357,8 +357,9 @@ def test_scaling_joins_earlier_runs_and_checks_a_point_given_twice(tmp_path, cap
 def test_points_from_several_seeds_enter_the_law_as_their_mean_and_give_their_spread(tmp_path):
     """A budget trained from three seeds (loader.seed in the variant's config) is three runs, not a
     point given twice: the law is fitted on each budget's mean, the seeds' spread is reported beside
-    one run's interval, and the paired step averages the seeds sample by sample and gives each
-    seed's change; train summary ranks widths by budgets, not runs."""
+    one run's standard error, and a paired change averages the seeds both points share, sample by
+    sample, and gives each seed's change; train summary ranks widths by budgets, not runs, and
+    takes a model from the first curves' file that has it."""
     from oceanloc.scaling import scaling
     from train.summary import predicted_budget
     runs = tmp_path / "runs"
@@ -366,9 +367,9 @@ def test_points_from_several_seeds_enter_the_law_as_their_mean_and_give_their_sp
     suite = {"seed": 7, "sha256": {"in-prior": "ab" * 32}}
     env = [0, 0, 1, 1, 2, 2]
     sweep = ["variant,model,steps,samples,seconds,case1,case2,case3,case4,mm:in-prior"]
-    offsets = {0: 0.9, 1: 1.0, 2: 1.1}  # each seed's factor on the law: the mean of the three is the law
-    # width 16: three budgets from three seeds each; width 8: four budgets from one seed, which train
-    # summary must prefer (more budgets test a law, more seeds of the same budgets do not)
+    offsets = {0: 0.8, 1: 1.0, 2: 1.5}  # each seed's factor on the law 20 x passes^-0.5: their mean is 1.1
+    # width 16: three budgets from three seeds each; width 8: four budgets from seed 0 alone, which
+    # train summary must prefer (more budgets test a law, more seeds of the same budgets do not)
     grid = [(width, p, seed, k) for width, budgets, seeds in ((16, (10**5, 10**6, 10**7), offsets),
                                                             (8, (10**5, 10**6, 10**7, 10**8), {0: 2.0}))
             for p in budgets for seed, k in seeds.items()]
@@ -376,8 +377,8 @@ def test_points_from_several_seeds_enter_the_law_as_their_mean_and_give_their_sp
         name = f"w{width}-b{p}-s{seed}"
         (runs / "configs" / f"{name}.yaml").write_text(
             f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: {width}}}\nloader: {{seed: {seed}}}\n")
-        mae = k * 20.0 * p ** -0.5
-        sweep.append(f"{name},ResNet50-2-2-D,1,{p},1.0" + f",{mae!r}" * 5)
+        mae = k * 20.0 * p ** -0.5  # on the suite; the cases read twice it
+        sweep.append(f"{name},ResNet50-2-2-D,1,{p},1.0" + f",{2 * mae!r}" * 4 + f",{mae!r}")
         error = [mae * e for e in (1.0, -1.0, 0.5, -1.5, 1.5, -0.5)]  # |error| averages to mae
         (runs / name / "ResNet50-2-2-D").mkdir(parents=True)
         (runs / name / "ResNet50-2-2-D" / "sweep.json").write_text(json.dumps({"mismatch": {"suite": suite, "factors": {
@@ -386,25 +387,40 @@ def test_points_from_several_seeds_enter_the_law_as_their_mean_and_give_their_sp
     out = tmp_path / "out"
     result = scaling(runs, out)
     f = result["fits"]["in_prior"]["ResNet50-2-2-D"]["16"]
-    assert (f["runs"], f["budgets"]) == (9, 3) and f["a"] == pytest.approx(20.0) and f["b"] == pytest.approx(0.5)
-    assert f["holdout"]["ratio"] == pytest.approx(1.0)
+    assert (f["runs"], f["budgets"]) == (9, 3) and f["a"] == pytest.approx(22.0) and f["b"] == pytest.approx(0.5)
+    assert f["holdout"]["ratio"] == pytest.approx(1.0) and result["fits"]["cases"]["ResNet50-2-2-D"]["16"]["a"] == pytest.approx(44.0)
     spread = result["seeds"]["ResNet50-2-2-D"]["16"]["1000000"]
-    assert spread["seeds"] == [0, 1, 2] and spread["in_prior"]["values"] == pytest.approx([0.018, 0.02, 0.022])
-    assert spread["in_prior"]["sd"] == pytest.approx(0.002) and spread["in_prior"]["half_width"] == pytest.approx(0.25 * 0.02)
+    assert spread["seeds"] == [0, 1, 2] and spread["in_prior"]["values"] == pytest.approx({"0": 0.016, "1": 0.02, "2": 0.03})
+    assert spread["cases"]["values"] == pytest.approx({"0": 0.032, "1": 0.04, "2": 0.06})
+    assert spread["in_prior"]["sd"] == pytest.approx(np.std([0.016, 0.02, 0.03], ddof=1))
+    assert spread["in_prior"]["se"] == pytest.approx(0.25 * 0.022 / 1.96)  # a 95 % half-width of 0.25 x the MAE
     assert set(result["seeds"]["ResNet50-2-2-D"]) == {"16"}  # width 8 has one seed a budget
     assert result["fits"]["in_prior"]["ResNet50-2-2-D"]["8"]["budgets"] == 4
+    change = lambda k, p0, p1: k * 20.0 * (p1 ** -0.5 - p0 ** -0.5)
     step = result["paired"]["budget"]["ResNet50-2-2-D"]["16"]
     assert step["passes"] == [10**6, 10**7] and step["seeds"] == [0, 1, 2]
-    assert step["difference"] == pytest.approx(20.0 * (1e7 ** -0.5 - 1e6 ** -0.5))  # the seeds' mean
-    assert list(step["by_seed"].values()) == pytest.approx([k * 20.0 * (1e7 ** -0.5 - 1e6 ** -0.5) for k in offsets.values()])
+    assert step["difference"] == pytest.approx(change(1.1, 1e6, 1e7))  # the seeds' mean
+    assert step["by_seed"] == pytest.approx({str(s): change(k, 1e6, 1e7) for s, k in offsets.items()})
+    # width 16 against width 8 at equal passes: over the seed both have, seed 0 (16's others are not on 8's side)
+    (wide,) = result["paired"]["width"]["ResNet50-2-2-D"]["1000000"]
+    assert wide["widths"] == [8, 16] and wide["seeds"] == [0] and "by_seed" not in wide
+    assert wide["difference"] == pytest.approx((0.8 - 2.0) * 20.0 * 1e6 ** -0.5)
     md = (out / "scaling.md").read_text()
-    assert "| in-prior suite | ResNet50-2-2-D | 16 | 3 (9 runs) | 20 x passes^-0.50 |" in md
-    assert "| ResNet50-2-2-D | 16 | 1,000,000 | 3 | 0.02 (sd 0.002; 0.018, 0.02, 0.022) | 0.02 (sd 0.002; 0.018, 0.02, 0.022) | 0.005 |" in md
-    assert "; seed by seed -0.0123, -0.0137, -0.015 |" in md
+    assert "| in-prior suite | ResNet50-2-2-D | 16 | 3 (9 runs) | 22 x passes^-0.50 |" in md
+    assert ("| ResNet50-2-2-D | 16 | 1,000,000 | 3 | 0.044 (sd 0.014; seed 0: 0.032, seed 1: 0.04, seed 2: 0.06) | "
+            "0.022 (sd 0.0072; seed 0: 0.016, seed 1: 0.02, seed 2: 0.03) | 0.00281 |") in md
+    assert "; seed by seed " + ", ".join(f"{change(k, 1e6, 1e7):+.3g}" for k in offsets.values()) + " |" in md
     (line,) = predicted_budget(out / "scaling.json", tmp_path / "none.json")
-    assert "(in-prior suite)" in line and "at width 8 " in line and "4 runs" in line
+    assert "(in-prior suite)" in line and "at width 8 " in line and "from 4 budgets; its check held" in line
     # several curves' files: a model from the first that has it, a missing file passed over
-    assert predicted_budget([tmp_path / "none.json", out / "scaling.json", out / "scaling.json"], tmp_path / "none.json") == [line]
+    written = json.loads((out / "scaling.json").read_text())
+    for by_model in written["fits"].values():
+        del by_model["ResNet50-2-2-D"]["8"]
+    narrower = tmp_path / "width16.json"
+    narrower.write_text(json.dumps(written))
+    (other,) = predicted_budget([tmp_path / "none.json", narrower, out / "scaling.json"], tmp_path / "none.json")
+    assert "at width 16 " in other and "from 3 budgets (9 runs)" in other and str(narrower) in other
+    assert predicted_budget([out / "scaling.json", narrower], tmp_path / "none.json") == [line]
     (none,) = predicted_budget([tmp_path / "a.json", tmp_path / "b.json"], tmp_path / "none.json")
     assert none.startswith("predicted passes: no scaling curves yet (") and "b.json" in none
 

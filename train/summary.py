@@ -66,7 +66,7 @@ def _predicted(written: dict, models: list[str], scaling: Path, rate: float | No
         for view, by_model in fits.items():
             done = [(int(w), f) for w, f in by_model.get(model, {}).items() if f.get("predicted_passes")]
             if done:
-                # a scaling.json written before runs had seeds counts its budgets as runs
+                # a scaling.json written before runs had seeds counts its budgets as runs (one run each)
                 best.append((view, *max(done, key=lambda wf: (wf[1].get("budgets", wf[1]["runs"]), wf[0]))))
         if not best:
             lines.append(f"predicted passes, {model}: none (no width's metric falls with passes)")
@@ -75,9 +75,11 @@ def _predicted(written: dict, models: list[str], scaling: Path, rate: float | No
         p = f["predicted_passes"]
         hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
             f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
+        budgets = f.get("budgets", f["runs"])
+        runs = "" if f["runs"] == budgets else f" ({f['runs']} runs)"
         lines.append(f"predicted passes, {model} ({views.get(view, view)}): {p:.2g} to reach the paper's {f['target']:g} "
                      f"at width {width} of the mini's class on the mini grid (a power law extrapolated from "
-                     f"{f['runs']} runs{checked(f)}; {scaling}); {hours}")
+                     f"{budgets} budgets{runs}{checked(f)}; {scaling}); {hours}")
     return lines
 
 
