@@ -114,7 +114,7 @@ def run_job(job: Job) -> int:
     if _stale(job.out / "trial", stamp):
         run_trial(job.runs, job.out / "trial", baseline="mfp", data=job.data, focalize=job.focalize)
         write_json(job.out / "trial" / "stamp.json", stamp)
-    print(summary(job.train, job.data))
+    print(summary(job.train, job.data, brief=True))  # the predicted passes in one line: the screen's budget
     print(f"\nmodels: {job.runs / 'models.json'}; loss curves (Fig. 6): {job.runs}/<model>/loss.png")
     print(f"report: {job.out / 'report' / 'README.md'} (metrics.json, fig7_step1.png, fig8_step2.png, "
           f"fig9_spectrum.png, fig10_snr.png, fig13_errors.png); the mismatch suite: "

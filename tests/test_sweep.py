@@ -158,7 +158,7 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     import matplotlib.pyplot as plt
 
     from oceanloc.scaling import scaling
-    from train.summary import predicted_budget
+    from train.summary import predicted_budget, predicted_line
     runs = tmp_path / "runs"
     (runs / "configs").mkdir(parents=True)
     rows = ["variant,model,steps,samples,seconds,case1,case2,case3,case4"]
@@ -203,6 +203,12 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     gpu.write_text('{"fit_path": [{"samples_per_s": 100000}, {"error": "x"}]}')
     line = next(s for s in predicted_budget(out / "scaling.json", gpu) if "ResNet50-2-2-R" in s)
     assert f"{(20.0 / 0.08) ** 2 / 1e5 / 3600:.3g} GPU-hours at the measured 100,000 samples/s" in line
+    # the main job's one line: the same laws' passes, every model, and the hours once a rate is measured
+    brief = predicted_line(out / "scaling.json", tmp_path / "none.json")
+    assert "\n" not in brief and "no GPU rate measured yet" in brief
+    assert f"ResNet50-2-2-R {(20.0 / 0.08) ** 2:.2g} to 0.08" in brief and f"ResNet50-2-2-D {(10.0 / 0.2) ** 2.5:.2g} to 0.2" in brief
+    assert f"ResNet50-2-2-R {(20.0 / 0.08) ** 2:.2g} to 0.08 ({(20.0 / 0.08) ** 2 / 1e5 / 3600:.3g} GPU-hours)" in \
+        predicted_line(out / "scaling.json", gpu)
     # three budgets: the fit is checked by extrapolation, the law through the two smaller predicting the largest
     h = f["holdout"]
     assert (h["passes"], h["fitted_up_to"]) == (10_000_000, 1_000_000)

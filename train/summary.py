@@ -34,57 +34,78 @@ def checked(f: dict) -> str:
             f"it predicted {h['predicted']:.3g} there, measured {h['measured']:.3g}")
 
 
-def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
-    """A line per model on the sample passes the scaling curves predict for the paper's numbers and,
-    once a GPU rate is measured, the GPU-hours they take: from the best-tested width (the most
-    budgets, ties to the wider) of the first view (in the order the curves list them) whose law held
-    its check, else of the first view with a prediction. `scaling`: one scaling.json or several, a
-    model taken from the first that has it."""
+def predicted_laws(scaling=SCALING) -> tuple[list[dict], list[Path]]:
+    """Each model's law to read, from the scaling curves: the best-tested width (the most budgets,
+    ties to the wider) of the first view (in the order the curves list them) whose law held its
+    check, else of the first view with a prediction; (laws, the files read). `scaling`: one
+    scaling.json or several, a model taken from the first that has it. A model none of whose widths
+    falls with passes has no law: {model, law: None}."""
     files = [Path(scaling)] if isinstance(scaling, str | Path) else [Path(f) for f in scaling]
-    found = [f for f in files if f.is_file()]
-    if not found:
-        return [f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"]
-    rate = None
-    if Path(gpu).is_file():
-        fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
-        rate = max((c["samples_per_s"] for c in fitted), default=None)
-    lines, done_models = [], set()
-    for path in found:
+    laws, done_models = [], set()
+    for path in (f for f in files if f.is_file()):
         written = json.loads(path.read_text())
-        models = sorted({m for by_model in written["fits"].values() for m in by_model} - done_models)
-        done_models |= set(models)
-        lines += _predicted(written, models, path, rate, gpu)
-    return lines
+        fits, views = written["fits"], written.get("views", {})  # view -> its words, in the order to read them
+        for model in sorted({m for by_model in fits.values() for m in by_model} - done_models):
+            done_models.add(model)
+            best = []  # (view, width, law): each view's best-tested law with a prediction
+            for view, by_model in fits.items():
+                done = [(int(w), f) for w, f in by_model.get(model, {}).items() if f.get("predicted_passes")]
+                if done:
+                    # a scaling.json written before runs had seeds counts its budgets as runs (one run each)
+                    best.append((view, *max(done, key=lambda wf: (wf[1].get("budgets", wf[1]["runs"]), wf[0]))))
+            view, width, f = next((b for b in best if held(b[2])), best[0]) if best else (None, None, None)
+            laws.append({"model": model, "view": views.get(view, view), "width": width, "law": f, "file": path})
+    return laws, files
 
 
-def _predicted(written: dict, models: list[str], scaling: Path, rate: float | None, gpu) -> list[str]:
-    """predicted_budget's lines for `models` from one scaling.json."""
-    fits, views = written["fits"], written.get("views", {})  # view -> its words, in the order to read them
-    lines = []
-    for model in models:
-        best = []  # (view, width, law): each view's best-tested law with a prediction
-        for view, by_model in fits.items():
-            done = [(int(w), f) for w, f in by_model.get(model, {}).items() if f.get("predicted_passes")]
-            if done:
-                # a scaling.json written before runs had seeds counts its budgets as runs (one run each)
-                best.append((view, *max(done, key=lambda wf: (wf[1].get("budgets", wf[1]["runs"]), wf[0]))))
-        if not best:
+def gpu_rate(gpu=GPU_RATE) -> float | None:
+    """The fit path's best measured GPU rate (samples/s), None where none was measured."""
+    if not Path(gpu).is_file():
+        return None
+    fitted = [c for c in json.loads(Path(gpu).read_text()).get("fit_path", []) if "samples_per_s" in c]
+    return max((c["samples_per_s"] for c in fitted), default=None)
+
+
+def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
+    """A line per model on the sample passes its law (predicted_laws) predicts for the paper's number
+    and, once a GPU rate is measured, the GPU-hours they take (`train summary`)."""
+    laws, files = predicted_laws(scaling)
+    if not laws:
+        return [f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"]
+    rate, lines = gpu_rate(gpu), []
+    for e in laws:
+        model, f = e["model"], e["law"]
+        if f is None:
             lines.append(f"predicted passes, {model}: none (no width's metric falls with passes)")
             continue
-        view, width, f = next((b for b in best if held(b[2])), best[0])
         p = f["predicted_passes"]
         hours = f"{p / rate / 3600:.3g} GPU-hours at the measured {rate:,} samples/s" if rate else \
             f"GPU-hours: no GPU rate measured yet ({gpu}: bench/train_gpu.py)"
         budgets = f.get("budgets", f["runs"])
         runs = "" if f["runs"] == budgets else f" ({f['runs']} runs)"
-        lines.append(f"predicted passes, {model} ({views.get(view, view)}): {p:.2g} to reach the paper's {f['target']:g} "
-                     f"at width {width} of the mini's class on the mini grid (a power law extrapolated from "
-                     f"{budgets} budgets{runs}{checked(f)}; {scaling}); {hours}")
+        lines.append(f"predicted passes, {model} ({e['view']}): {p:.2g} to reach the paper's {f['target']:g} "
+                     f"at width {e['width']} of the mini's class on the mini grid (a power law extrapolated from "
+                     f"{budgets} budgets{runs}{checked(f)}; {e['file']}); {hours}")
     return lines
 
 
-def summary(cfg: TrainConfig, data=None, grid: str = "paper") -> str:
-    """The table, as text."""
+def predicted_line(scaling=SCALING, gpu=GPU_RATE) -> str:
+    """The same predictions in one line (the main job's screen): each model's passes and, once a GPU
+    rate is measured, its GPU-hours; `train summary` gives each law's view, width and check."""
+    laws, files = predicted_laws(scaling)
+    if not laws:
+        return f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"
+    rate = gpu_rate(gpu)
+    cells = [f"{e['model']} none" if e["law"] is None else
+             f"{e['model']} {e['law']['predicted_passes']:.2g} to {e['law']['target']:g}"
+             + (f" ({e['law']['predicted_passes'] / rate / 3600:.3g} GPU-hours)" if rate else "") for e in laws]
+    hours = "" if rate else "; GPU-hours: no GPU rate measured yet"
+    return (f"predicted passes to the paper's numbers, power laws of the mini's scaling curves extrapolated: "
+            f"{', '.join(cells)}{hours} (python -m train summary --config mini: each law and its check)")
+
+
+def summary(cfg: TrainConfig, data=None, grid: str = "paper", brief: bool = False) -> str:
+    """The table, as text; the predicted passes a line per model, or with `brief` in one line."""
     from datagen.dataset.dataset import Dataset
     from datagen.generation.plan import make_plan
     from datagen.problem.grids import load_config
@@ -113,4 +134,4 @@ def summary(cfg: TrainConfig, data=None, grid: str = "paper") -> str:
         lines.append(f"{m.name:<16} {m.task:<9} {interval:<12} {m.n_classes:>7} {params:>12,} "
                      f"{cfg.epochs[m.task]:>6g} {n:>15,} {steps:>11,}")
     lines.append(f"sample passes in all: {total:.3e}")
-    return "\n".join(lines + predicted_budget())
+    return "\n".join(lines + ([predicted_line()] if brief else predicted_budget()))
