@@ -58,6 +58,10 @@ def predicted_laws(scaling=SCALING) -> tuple[list[dict], list[Path]]:
     return laws, files
 
 
+def _no_curves(files: list[Path]) -> str:
+    return f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"
+
+
 def gpu_rate(gpu=GPU_RATE) -> float | None:
     """The fit path's best measured GPU rate (samples/s), None where none was measured."""
     if not Path(gpu).is_file():
@@ -71,7 +75,7 @@ def predicted_budget(scaling=SCALING, gpu=GPU_RATE) -> list[str]:
     and, once a GPU rate is measured, the GPU-hours they take (`train summary`)."""
     laws, files = predicted_laws(scaling)
     if not laws:
-        return [f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"]
+        return [_no_curves(files)]
     rate, lines = gpu_rate(gpu), []
     for e in laws:
         model, f = e["model"], e["law"]
@@ -94,7 +98,7 @@ def predicted_line(scaling=SCALING, gpu=GPU_RATE) -> str:
     rate is measured, its GPU-hours; `train summary` gives each law's view, width and check."""
     laws, files = predicted_laws(scaling)
     if not laws:
-        return f"predicted passes: no scaling curves yet ({', '.join(map(str, files))}: python -m oceanloc scaling)"
+        return _no_curves(files)
     rate = gpu_rate(gpu)
     cells = [f"{e['model']} none" if e["law"] is None else
              f"{e['model']} {e['law']['predicted_passes']:.2g} to {e['law']['target']:g}"
