@@ -137,6 +137,11 @@ def model_test(spec, probs, n_f: int, dataset, set_name: str) -> dict:
 TESTED_ALONE = ("interval", RANGE_MODEL, DEPTH_MODEL)
 
 
+def tested_alone(spec) -> bool:
+    """Whether the paper tests this model alone: ResNet50-1, ResNet50-2-2-R or -2-2-D (the others only in the cascade)."""
+    return (spec.task if spec.task == "interval" else spec.name) in TESTED_ALONE
+
+
 def step_tests(loc, dataset, set_name: str) -> dict:
     """Fig. 7 and 8 on one set: step-1 accuracy, ResNet50-2-2-R and -D MAE, with the predictions."""
     out = {}
@@ -164,7 +169,7 @@ def alone(bundle, name: str):
 def model_tests(bundle, name: str, dataset, sets) -> dict:
     """A finished model of a bundle alone on model_test of each set."""
     spec, probs, n_f = alone(bundle, name)
-    if (spec.task if spec.task == "interval" else spec.name) not in TESTED_ALONE:
+    if not tested_alone(spec):
         raise ConfigError("model", name, f"a model the paper tests alone: ResNet50-1, {RANGE_MODEL} or {DEPTH_MODEL}")
     return {s: model_test(spec, probs, n_f, dataset, s) for s in sets}
 

@@ -256,6 +256,26 @@ def alone_suite(bundle, name: str, suite_dir) -> dict:
     return out
 
 
+def cascade_suite(bundle, suite_dir) -> dict:
+    """A whole bundle's cascade on each factor of a suite (`oceanloc sweep --mismatch` of a sweep of
+    every model): evaluate_suite's question and its networks' scores (method_scores), without the
+    search, and per sample its environment and the signed range error (`error`, km: what the
+    cascade's scaling curve fits, as alone_suite's range models give theirs) and depth error (m)."""
+    from datagen.dataset.suite import read_suite
+    from datagen.problem.labels import label
+    from infer.cascade import Localizer
+    _, factors = read_suite(suite_dir, "--mismatch")
+    loc = Localizer(bundle)
+    out = {}
+    for fname, f in factors.items():
+        est = loc.localize(f.mag)
+        out[fname] = {"samples": len(f.mag), **method_scores(f.range_m, f.depth_m, est.range_km * 1e3, est.depth_m,
+                                                               label(loc.step1, f.range_m), est.interval, f.env),
+                      "env": f.env.tolist(), "error": (est.range_km - f.range_m / 1e3).tolist(),
+                      "depth_error": (est.depth_m - f.depth_m).tolist()}
+    return out
+
+
 def mfp_suite(data, suite_dir, n_f: int | None = None) -> dict:
     """The exhaustive search over DATA's training replicas alone on each factor, asked what
     alone_suite asks the networks: the step-1 interval its range falls in (over 1-20 km and every

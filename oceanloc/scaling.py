@@ -45,41 +45,50 @@ import numpy as np
 
 from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json, write_text
+from oceanloc.sweep import CASCADE, result_path
 
 #: what is fitted of each model's test figure (step-1 accuracy %, range MAE km, depth MAE m): an error
-#: that falls; the step-2 models of the 5-10 km interval, the one the paper's Fig. 8 reports
+#: that falls; the step-2 models of the
+#: 5-10 km interval, the one the paper's Fig. 8 reports; and the cascade of a sweep of all nine
+#: models (oceanloc.sweep.CASCADE): its range MAE over 1-20 km against the nine models' passes together
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
           "ResNet50-2-2-R": ("range MAE km", lambda mae: mae),
-          "ResNet50-2-2-D": ("depth MAE m", lambda mae: mae)}
-MAE_KEY = {"ResNet50-2-2-R": "range_mae_km", "ResNet50-2-2-D": "depth_mae_m"}  # the step-2 models' suite scores
+          "ResNet50-2-2-D": ("depth MAE m", lambda mae: mae),
+          "cascade": ("cascade range MAE km, 1-20 km", lambda mae: mae)}
+MAE_KEY = {"ResNet50-2-2-R": "range_mae_km", "ResNet50-2-2-D": "depth_mae_m",  # the suite scores of the step-2 models
+           "cascade": "range_mae_km"}  # and of the cascade
 
 
 def paper_passes() -> dict:
     """The paper's schedule in sample passes per model: configs/train/paper.yaml's epochs x the paper
-    grid's samples per epoch (datagen.generation.plan), as train summary counts them."""
+    grid's samples per epoch (datagen.generation.plan), as train summary counts them; the cascade's,
+    its nine models' together."""
     from datagen.generation.plan import make_plan
     from datagen.problem.grids import load_config
     from train.config import load_train_config
     plan, cfg = make_plan(load_config("paper")), load_train_config("paper")
-    return {m.name: cfg.epochs[m.task] * plan.samples(m) for m in plan.config.models if m.name in METRIC}
+    every = {m.name: cfg.epochs[m.task] * plan.samples(m) for m in plan.config.models}
+    return {**{m: p for m, p in every.items() if m in METRIC}, CASCADE: sum(every.values())}
 
 
 BEST = "the paper's best case"  # what `predicted_passes`, the plot and train summary read
+MINI = "the mini's target"  # the one target of a figure the paper has not (the cascade's)
 
 
 def targets() -> dict:
     """model -> {target: metric} the laws are read at: the paper's best case (Figs. 7 and 8: 97.9 %
     on cases 1 and 2, 0.08 km on case 1, 0.2 m on cases 2 and 3), its mean over the four cases, and
-    the mini reproduction's own targets (95 % step-1 accuracy, 0.3 km, 2 m: README, "The mini
-    reproduction")."""
+    the mini reproduction's own targets (95 % step-1 accuracy, 0.3 km, 2 m, and the cascade's 0.5 km
+    over 1-20 km, which the paper does not report: README, "The mini reproduction")."""
     from infer.paper import PAPER
     acc = PAPER["step1_accuracy_percent"]
     out = {"ResNet50-1": {BEST: 100.0 - max(acc.values()), "the paper's four-case mean": 100.0 - np.mean(list(acc.values())),
-                          "the mini's target": 100.0 - 95.0}}
+                          MINI: 100.0 - 95.0}}
     for model, mini in (("ResNet50-2-2-R", 0.3), ("ResNet50-2-2-D", 2.0)):
         mae = PAPER[MAE_KEY[model]]
         out[model] = {BEST: min(mae.values()), "the paper's four-case mean": float(np.mean(list(mae.values()))),
-                      "the mini's target": mini}
+                      MINI: mini}
+    out[CASCADE] = {MINI: 0.5}
     return out
 
 
@@ -140,7 +149,7 @@ def read_sweep(runs) -> list[dict]:
         cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASES]))
         prior, scores = (None,) * 4, None
         if r.get(f"mm:{SUITE_FACTOR}"):  # scored on a suite: its intervals are in the model's own result
-            scored = json.loads((Path(runs) / r["variant"] / r["model"] / "sweep.json").read_text())["mismatch"]
+            scored = json.loads(result_path(runs, r["variant"], r["model"]).read_text())["mismatch"]
             scores = scored["factors"][SUITE_FACTOR]
             prior = (*suite_metric(r["model"], scores), suite_key(scored["suite"]))
         rows.append({"variant": r["variant"], "model": r["model"], "width": cfg.width, "seed": cfg.seed,
@@ -313,11 +322,11 @@ def fit(rows: list[dict], view: str = "cases") -> dict:
     for model in sorted({r["model"] for r in rows}):
         for width, by_passes in points(rows, model).items():
             pts = [(p, float(np.mean([r[view] for r in runs]))) for p, runs in by_passes.items()]
-            entry = {"runs": sum(map(len, by_passes.values())), "budgets": len(pts), "target": goals[model][BEST]}
+            entry = {"runs": sum(map(len, by_passes.values())), "budgets": len(pts), "target": goals[model].get(BEST)}
             if len(pts) >= 2 and all(m > 0 for _, m in pts):
                 a, b = power_law(pts)
                 predictions = {name: passes_to(a, b, t) for name, t in goals[model].items()}
-                entry.update(a=a, b=b, predicted_passes=predictions[BEST], predictions=predictions)
+                entry.update(a=a, b=b, predicted_passes=predictions.get(BEST), predictions=predictions)
                 if len(pts) >= 3:
                     resid = np.log([m for _, m in pts]) - np.log([a * p ** -b for p, _ in pts])
                     (last, measured), rest = pts[-1], [q for q in pts if q[0] < pts[-1][0]]
@@ -346,6 +355,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     for row, view in zip(axes, views):
         for ax, model in zip(row, models):
             by_width = fits[view].get(model, {})
+            goal = BEST if BEST in goals[model] else MINI  # the line drawn, and where each law is drawn out to
             for i, (width, f) in enumerate(sorted(by_width.items(), key=lambda kv: int(kv[0]))):
                 runs = sorted((r for r in rows if r["model"] == model and r["width"] == int(width)
                                and r[view] is not None), key=lambda r: r["passes"])
@@ -358,7 +368,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
                 else:
                     ax.loglog(x, y, "o", color=color, label=f"width {width}")
                 if "b" in f:
-                    end = f.get("predicted_passes") or x[-1]
+                    end = f["predictions"].get(goal) or x[-1]
                     xs = np.logspace(np.log10(x[0]), np.log10(max(end, x[-1])), 50)
                     ax.loglog(xs, f["a"] * xs ** -f["b"], "-", color=color, lw=1,
                               label=f"fit: {f['a']:.3g} x passes^{-f['b']:.2f}")
@@ -370,7 +380,8 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
             if view == "in_prior" and mfp and model in mfp:
                 ax.axhline(mfp[model], color="C3", ls="-.", lw=1,
                            label=f"exhaustive MFP, same samples: {mfp[model]:.3g}")
-            ax.axhline(goals[model][BEST], color="k", ls="--", lw=1, label=f"paper: {goals[model][BEST]:.3g}")
+            ax.axhline(goals[model][goal], color="k", ls="--", lw=1,
+                       label=f"{'paper' if goal == BEST else 'mini target'}: {goals[model][goal]:.3g}")
             ax.axvline(schedule[model], color="gray", ls=":", lw=1, label="paper's schedule")
             ax.set_xscale("log")
             ax.set_yscale("log")
@@ -393,21 +404,24 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
         prior = "" if r["in_prior"] is None else f"{r['in_prior']:.3g} ({r['in_prior_lo']:.3g}-{r['in_prior_hi']:.3g})"
         lines.append(f"| {r['variant']} | {r['model']} | {r['width']} | {r['seed']} | {r['passes']:,} | {r['seconds']:.0f} | "
                      f"{fmt(r['cases'])} | {prior} |")
-    lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC) + ".", ""]
+    lines += ["", "Metric: " + "; ".join(f"{m}: {METRIC[m][0]}" for m in METRIC if any(r["model"] == m for r in rows)) + ".", ""]
     named = {m: v[0] for m, v in suites.items() if v}
     if len(set(named.values())) > 1:  # named where they differ: one seed's samples, bit for bit only where one CPU family drew them
         lines += [("Each model's runs were scored on one suite, the models on more than one (the start of each "
                    "suite's in-prior sha256): " + "; ".join(f"{m}: {k}" for m, k in named.items()) + "."), ""]
     if mfp:
-        lines += [(f"Exhaustive MFP over the same replicas on the in-prior suite: ResNet50-1's question, "
-                   f"{mfp['ResNet50-1']:.3g} % error ({mfp['ResNet50-1_ci95'][0]:.3g}-{mfp['ResNet50-1_ci95'][1]:.3g})."), ""]
-    lines += [("| view | model | width | budgets | law | passes to " + " / ".join(next(iter(targets().values())))
+        lines += [("Exhaustive MFP over the same replicas on the in-prior suite: " + "; ".join(
+            f"{asked}, {mfp[m]:.3g} {METRIC[m][0]} ({mfp[f'{m}_ci95'][0]:.3g}-{mfp[f'{m}_ci95'][1]:.3g})"
+            for m, asked in SEARCHED.items() if m in mfp) + "."), ""]
+    names = list(targets()["ResNet50-1"])  # every target; a model without one (the cascade's paper figures) reads "-"
+    lines += [("| view | model | width | budgets | law | passes to " + " / ".join(names)
                + " | check: the law without the largest budget, at it |"), "|---|---|---|---|---|---|---|"]
     for view, by_model in fits.items():
         for model, by_width in by_model.items():
             for width, f in sorted(by_width.items(), key=lambda kv: int(kv[0])):
                 law = f"{f['a']:.3g} x passes^-{f['b']:.2f}" if "b" in f else "none"
-                pred = " / ".join(f"{v:.2g}" if v else "none" for v in f["predictions"].values()) if "b" in f else "none"
+                pred = (" / ".join("-" if n not in f["predictions"] else f"{f['predictions'][n]:.2g}" if f["predictions"][n]
+                                   else "none" for n in names) if "b" in f else "none")
                 h = f.get("holdout")
                 check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
                          if h else "")
@@ -443,19 +457,31 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
     return "\n".join(lines) + "\n"
 
 
-def mfp_in_prior(sources, suite: str | None) -> dict | None:
-    """The exhaustive search's step-1 error % on the runs' in-prior samples, from a sweep's
-    OUT/mfp-mismatch.json (oceanloc.sweep) on that suite, where a source has one (the step-2 models,
-    range and depth, answer inside their interval, which the search is not told, so it has no figure
-    beside them)."""
+#: the figures the exhaustive search has beside a network's on the suite: the question it is asked
+#: whole (the interval, and the range over 1-20 km); the step-2 models answer inside their interval,
+#: which the search is not told, so it has none beside them
+SEARCHED = {"ResNet50-1": "ResNet50-1's question", CASCADE: "the cascade's range over 1-20 km"}
+
+
+def mfp_in_prior(sources, suites: dict) -> dict | None:
+    """The exhaustive search's figure on the runs' in-prior samples for each model of SEARCHED
+    (ResNet50-1's step-1 error %, the cascade's range MAE km) with its interval, from a sweep's
+    OUT/mfp-mismatch.json (oceanloc.sweep) on the suite that model's runs were scored on (suites:
+    model -> its suite keys), where a source has one."""
+    found = {}
     for source in sources:
         path = Path(source) / "mfp-mismatch.json"
-        if suite and path.is_file():
-            written = json.loads(path.read_text())
-            if SUITE_FACTOR in written["factors"] and suite_key(written["suite"]) == suite:
-                error, lo, hi = suite_metric("ResNet50-1", written["factors"][SUITE_FACTOR])
-                return {"ResNet50-1": error, "ResNet50-1_ci95": [lo, hi], "suite": written["suite"]}
-    return None
+        if not path.is_file():
+            continue
+        written = json.loads(path.read_text())
+        if SUITE_FACTOR not in written["factors"]:
+            continue
+        for model in SEARCHED:
+            if model not in found and suite_key(written["suite"]) in suites.get(model, []):
+                value, lo, hi = suite_metric(model, written["factors"][SUITE_FACTOR])
+                found.update({model: value, f"{model}_ci95": [lo, hi]})
+                found.setdefault("suite", written["suite"])
+    return found or None
 
 
 def scaling(runs, out) -> dict:
@@ -465,7 +491,7 @@ def scaling(runs, out) -> dict:
     rows, reproduced = read_runs(sources)
     fits = {view: fit(rows, view) for view in VIEWS}
     suites = suites_of(rows)
-    mfp = mfp_in_prior(sources, next(iter(suites.get("ResNet50-1", [])), None))
+    mfp = mfp_in_prior(sources, suites)
     out = check_out_dir("--out", out)
     out.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()

@@ -16,12 +16,16 @@ checked, all of them before the first model trains; each model is fitted as `tra
 wall time measured around that fit (sweeps before 690e8e7 timed a process each, 9 s more a model
 on the 2-core EPYC), then scored: best val_loss and its step, the last validation's accuracy and
 MAE (the validation environment, what a recipe is chosen on), and infer.evaluate.model_tests on cases 1-4
-(what is reported, not chosen on). A finished variant's OUT/<variant>/<model>/sweep.json is kept and
-not retrained. Writes OUT/sweep.csv and OUT/sweep.md.
+(what is reported, not chosen on) where the paper tests the model alone. A finished variant's
+OUT/<variant>/<model>/sweep.json is kept and not retrained. A sweep of every model of the dataset
+makes each variant a whole bundle, and scores its cascade as one more row (model `cascade`, its
+passes and time the nine models' together, kept in OUT/<variant>/cascade.json): the range MAE over
+1-20 km on cases 1-4 (infer.evaluate.cascade_test). Writes OUT/sweep.csv and OUT/sweep.md.
 
 With --mismatch SUITE (`python -m datagen mismatch`) every model is also scored alone on each of the
 suite's factors (infer.mismatch.alone_suite: step-1 accuracy, or the range or depth MAE inside its
-interval, with intervals; one column per factor) and the exhaustive search over DATA's replicas on
+interval, with intervals; one column per factor; a cascade with infer.mismatch.cascade_suite, the
+range over 1-20 km) and the exhaustive search over DATA's replicas on
 the same samples, once per sweep, suite and dataset (infer.mismatch.mfp_suite, OUT/mfp-mismatch.json,
 which names the dataset by its id): so two sweeps on two datasets (isovelocity and drawn profiles,
 say) compare networks and search under the same suite.
@@ -37,6 +41,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from datagen.common.config_files import CONFIG_DIR, merge, read_yaml, resolve_config
@@ -46,6 +51,9 @@ from datagen.common.files import write_json, write_text
 SWEEPS = CONFIG_DIR / "sweeps"
 NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 RESULT = "sweep.json"
+#: a sweep that trains every model of the dataset scores each variant's cascade too: this row, kept in
+#: OUT/<variant>/CASCADE_RESULT
+CASCADE, CASCADE_RESULT = "cascade", "cascade.json"
 
 
 @dataclass(frozen=True)
@@ -138,6 +146,8 @@ def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: l
     check_out_dir("--out", out)
     ds = Dataset(data)
     suite = read_suite(mismatch, "--mismatch")[0] if mismatch else None
+    if suite is not None and not np.allclose(suite["freqs_hz"], ds.freqs_hz):
+        raise ConfigError("--mismatch", str(mismatch), f"a suite at the dataset's {len(ds.freqs_hz)} frequencies")
     names = [m["name"] for m in ds.info["models"]]
     unknown = [m for m in sweep.models if m not in names]
     if unknown:
@@ -160,7 +170,7 @@ def run_sweep(job: SweepJob) -> list[dict]:
     write_configs(job.checked)  # every check passed: the first thing written
     rows = []
     for i, ((variant, model), run) in enumerate(runs.items()):
-        result = out / variant / model / RESULT
+        result = result_path(out, variant, model)
         if result.is_file():
             print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: finished, kept", file=sys.stderr, flush=True)
         else:
@@ -172,12 +182,17 @@ def run_sweep(job: SweepJob) -> list[dict]:
                 print(f"sweep: {variant} {model} failed (exit {code}); rerun to resume it", file=sys.stderr)
                 raise SystemExit(code)
             write_json(result, score(run, out / variant, model, job.dataset, time.perf_counter() - t0))
-        row = json.loads(result.read_text())
-        if suite is not None and row.get("mismatch", {}).get("suite") != suite_id(suite):
-            from infer.mismatch import alone_suite
-            row["mismatch"] = {"suite": suite_id(suite), "factors": alone_suite(out / variant, model, job.mismatch)}
-            write_json(result, row)
+        from infer.mismatch import alone_suite
+        row = with_suite(result, suite, lambda variant=variant, model=model: alone_suite(out / variant, model, job.mismatch))
         rows.append({"variant": variant, **row})
+    if {m["name"] for m in job.dataset.info["models"]} <= set(job.sweep.models):  # each variant a whole bundle
+        from infer.mismatch import cascade_suite
+        for variant in job.checked:
+            result = result_path(out, variant, CASCADE)
+            if not result.is_file():
+                write_json(result, cascade_row([r for r in rows if r["variant"] == variant], out / variant, job.dataset))
+            row = with_suite(result, suite, lambda variant=variant: cascade_suite(out / variant, job.mismatch))
+            rows.append({"variant": variant, **row})
     if suite is not None:
         from datagen.dataset.manifest import dataset_id
         mfp, key = out / MFP_RESULT, {"suite": suite_id(suite), "dataset": dataset_id(data)}
@@ -189,39 +204,73 @@ def run_sweep(job: SweepJob) -> list[dict]:
     return rows
 
 
+def result_path(out, variant: str, model: str) -> Path:
+    """Where a variant's row for a model, or for its cascade (CASCADE), is kept."""
+    return Path(out) / variant / (CASCADE_RESULT if model == CASCADE else f"{model}/{RESULT}")
+
+
+def with_suite(result: Path, suite: dict | None, scores) -> dict:
+    """A kept row, scored on the suite (scores(): its factors' scores) where it was not on this one."""
+    row = json.loads(result.read_text())
+    if suite is not None and row.get("mismatch", {}).get("suite") != suite_id(suite):
+        row["mismatch"] = {"suite": suite_id(suite), "factors": scores()}
+        write_json(result, row)
+    return row
+
+
+def cascade_row(rows: list[dict], bundle: Path, ds) -> dict:
+    """The cascade of a variant that trained every model (its rows): their passes and fit times
+    together, and on each of the paper's cases the cascade's range MAE over 1-20 km at 12 m
+    (infer.evaluate.cascade_test: the mini's fourth target)."""
+    from infer.cascade import Localizer
+    from infer.evaluate import cascade_test
+    from infer.paper import CASES
+    loc = Localizer(bundle)
+    return {"model": CASCADE, "steps": sum(r["steps"] for r in rows), "batch_size": rows[0]["batch_size"],
+            "samples": sum(r["samples"] for r in rows), "seconds": round(sum(r["seconds"] for r in rows), 1),
+            "test": "range_mae_km", **{c: cascade_test(loc, ds, c)["range_mae_km"] for c in CASES}}
+
+
 def suite_id(suite: dict) -> dict:
     """What names a suite's samples: its seed and every factor's sha256."""
     return {"seed": suite["seed"], "sha256": {k: v["sha256"] for k, v in suite["factors"].items()}}
 
 
-def headline(scores: dict) -> float | str:
-    """A factor's one number for the table: accuracy (%) or MAE (km, m); '' with no sample."""
+def headline(scores: dict, test: str = "") -> float | str:
+    """A factor's one number for the table: the row's own test figure (the cascade's range MAE among its
+    scores), else the first accuracy (%) or MAE (km, m); '' with no sample."""
+    if test in scores:
+        return scores[test]
     return next((v for k, v in scores.items() if k.endswith(("_percent", "_km", "_m"))), "")
 
 
 def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
-    """One trained model's row: its schedule and time, validation metrics, and the paper's tests of it."""
-    from infer.evaluate import model_tests
+    """One trained model's row: its schedule and time, validation metrics, and the paper's tests of it
+    (of a model the paper tests alone; the other step-2 models are tested in their variant's cascade)."""
+    from infer.evaluate import model_tests, tested_alone
     from infer.paper import CASES
-    from train.bundle import finished
+    from train.bundle import finished, spec_of
     from train.plots import read_metrics
     entry, metrics = finished(bundle, model), read_metrics(bundle / model)
     last = {k: float(v[-1]) for k, (_, v) in metrics.items() if k.startswith("val_")}
-    tests = model_tests(bundle, model, ds, CASES)
-    key = next(k for k in tests[CASES[0]] if k.endswith(("_percent", "_km", "_m")) and not isinstance(tests[CASES[0]][k], dict))
+    tested = {}
+    if tested_alone(spec_of(entry)):
+        tests = model_tests(bundle, model, ds, CASES)
+        key = next(k for k in tests[CASES[0]] if k.endswith(("_percent", "_km", "_m")) and not isinstance(tests[CASES[0]][k], dict))
+        tested = {"test": key, **{c: tests[c][key] for c in CASES}}
     return {"model": model, "steps": entry["steps"], "batch_size": entry["batch_size"],
             "samples": entry["steps"] * entry["batch_size"],
             "epochs": entry["steps"] * entry["batch_size"] / run["samples"], "seconds": round(seconds, 1),
             "best_val_loss": entry["best"]["val_loss"], "best_step": entry["best"]["step"],
-            **{f"last_{k}": v for k, v in sorted(last.items())},
-            "test": key, **{c: tests[c][key] for c in CASES}}
+            **{f"last_{k}": v for k, v in sorted(last.items())}, **tested}
 
 
 def write_table(rows: list[dict], out) -> None:
     """OUT/sweep.csv (every column) and OUT/sweep.md (the table to read); a model's mismatch scores
     are one column per factor (mm:<factor>), its per-sample results only in its sweep.json."""
     rows = [{**{k: v for k, v in r.items() if k != "mismatch"},
-             **{f"mm:{f}": headline(v) for f, v in r.get("mismatch", {}).get("factors", {}).items()}} for r in rows]
+             **{f"mm:{f}": headline(v, r.get("test", "")) for f, v in r.get("mismatch", {}).get("factors", {}).items()}}
+            for r in rows]
     cols = list(dict.fromkeys(k for r in rows for k in r))
     buf = io.StringIO()
     w = csv.DictWriter(buf, cols)

@@ -50,18 +50,40 @@ def test_a_sweep_trains_each_variant_and_scores_it(tiny_dataset, tmp_path):
 
 def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_dataset, tiny_suite, tmp_path):
     """--mismatch: each model alone and exhaustive MFP over the sweep's data on every factor, the same
-    samples; a kept model is scored without retraining, the search once per suite."""
+    samples; a kept model is scored without retraining, the search once per suite. Every model of the
+    dataset: the variant is a whole bundle, and its cascade one more row (the nine models' passes and
+    time; the range over 1-20 km on the cases and on the suite), kept on a rerun, which `oceanloc
+    scaling` fits beside the search's range on the same samples; the models the paper does not test
+    alone have no case columns."""
     import json
 
+    from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
+    from infer.cascade import Localizer
+    from oceanloc.scaling import scaling
     data = tiny_dataset[0]
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
-    s = sweep_file(tmp_path, {"base": {}}, models=("ResNet50-1", "ResNet50-2-2-R"))
+    models = [m["name"] for m in Dataset(data).info["models"]]
+    assert len(models) == 9
+    s = sweep_file(tmp_path, {"base": {}}, models=models)
     out = tmp_path / "sweep"
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)
     assert r.returncode == 0, r.stderr[-3000:]
     _, factors = read_suite(tiny_suite)
     rows = {row["model"]: row for row in csv.DictReader(open(out / "sweep.csv"))}
+    assert list(rows) == [*models, "cascade"]
+    assert rows["ResNet50-2-1-R"]["test"] == "" and rows["ResNet50-2-1-R"]["case1"] == ""  # tested in the cascade only
+    c = json.loads((out / "base" / "cascade.json").read_text())
+    assert c["samples"] == sum(int(rows[m]["samples"]) for m in models) == int(rows["cascade"]["samples"])
+    assert c["seconds"] == pytest.approx(sum(float(rows[m]["seconds"]) for m in models), abs=0.1)
+    assert all(0 <= c[case] <= 19 for case in ("case1", "case2", "case3", "case4"))
+    loc = Localizer(out / "base")  # on the suite: the bundle's own cascade, sample by sample, against continuous truths
+    for name, f in factors.items():
+        got = c["mismatch"]["factors"][name]
+        assert got["error"] == pytest.approx(loc.localize(f.mag).range_km - f.range_m / 1e3)
+        assert got["range_mae_km"] == pytest.approx(np.mean(np.abs(got["error"])))
+        assert float(rows["cascade"][f"mm:{name}"]) == pytest.approx(got["range_mae_km"])
+        assert got["env"] == f.env.tolist() and got["samples"] == len(f.mag)
     step1 = json.loads((out / "base" / "ResNet50-1" / "sweep.json").read_text())["mismatch"]["factors"]
     ranged = json.loads((out / "base" / "ResNet50-2-2-R" / "sweep.json").read_text())["mismatch"]["factors"]
     mfp = json.loads((out / "mfp-mismatch.json").read_text())["factors"]
@@ -80,13 +102,20 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
         assert m["range_mae_km"] == pytest.approx(np.mean(np.abs(m["range_error"])))
     assert mfp["in-prior"]["step1_accuracy_percent"] > 50  # its own engine, the grid's prior: a search that works
     # a kept model not yet scored on this suite is scored without retraining; the search is not rerun
-    stamp = (out / "mfp-mismatch.json").stat().st_mtime_ns
+    stamp, cascade_stamp = (out / "mfp-mismatch.json").stat().st_mtime_ns, (out / "base" / "cascade.json").stat().st_mtime_ns
     kept = out / "base" / "ResNet50-1" / "sweep.json"
     kept.write_text(json.dumps({k: v for k, v in json.loads(kept.read_text()).items() if k != "mismatch"}))
     r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 2, "--mismatch", tiny_suite)
-    assert r.returncode == 0 and r.stderr.count("finished, kept") == 2 and "fit ResNet50" not in r.stderr, r.stderr[-3000:]
+    assert r.returncode == 0 and r.stderr.count("finished, kept") == 9 and "fit ResNet50" not in r.stderr, r.stderr[-3000:]
     assert "mfp: exhaustive" not in r.stderr and (out / "mfp-mismatch.json").stat().st_mtime_ns == stamp
     assert json.loads(kept.read_text())["mismatch"]["factors"] == step1
+    assert (out / "base" / "cascade.json").stat().st_mtime_ns == cascade_stamp
+    result = scaling(out, tmp_path / "curves")
+    run = next(x for x in csv.DictReader((tmp_path / "curves" / "scaling.csv").read_text().splitlines()) if x["model"] == "cascade")
+    assert int(run["passes"]) == c["samples"]
+    assert float(run["in_prior"]) == pytest.approx(c["mismatch"]["factors"]["in-prior"]["range_mae_km"])
+    assert result["mfp_in_prior"]["cascade"] == pytest.approx(mfp["in-prior"]["range_mae_km"])  # the same question
+    assert "the cascade's range over 1-20 km" in (tmp_path / "curves" / "scaling.md").read_text()
     bad = sweep_cli("--sweep", s, "--data", data, "--out", tmp_path / "other", "--mismatch", tmp_path / "nowhere")
     assert bad.returncode == 2 and "error: --mismatch:" in bad.stderr and not (tmp_path / "other" / "base").exists()
 
@@ -173,6 +202,8 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
             rows.append(f"w{width},ResNet50-1,1,{int(passes)},1.0,{acc},{acc},{acc},{acc}")
             if width == 16:  # the depth model at one width: its metric in m, its own targets
                 rows.append(f"w16,ResNet50-2-2-D,1,{int(passes)},1.0" + f",{10.0 * passes ** -0.4}" * 4)
+                # and the cascade (a sweep of all nine): its range MAE over 1-20 km, the nine models' passes
+                rows.append(f"w16,cascade,9,{int(9 * passes)},9.0" + f",{5.0 * (9 * passes) ** -0.2}" * 4)
     # a wider width on two budgets only: a law that nothing checks, so train summary keeps width 16's
     (runs / "configs" / "w32.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\nmodel: {{width: 32}}\n")
     for passes in (1e5, 1e6):
@@ -195,8 +226,15 @@ def test_scaling_fits_a_power_law_per_width_and_predicts_the_passes(tmp_path):
     assert d["b"] == pytest.approx(0.4) and list(d["predictions"].values()) == pytest.approx(
         [(10.0 / 0.2) ** 2.5, (10.0 / 0.325) ** 2.5, (10.0 / 2.0) ** 2.5])
     assert set(fits["ResNet50-2-2-D"]) == {"16"} and d["holdout"]["ratio"] == pytest.approx(1.0)
+    c = fits["cascade"]["16"]  # the paper reports no cascade figure: read at the mini's 0.5 km alone
+    assert c["b"] == pytest.approx(0.2) and c["predictions"] == {"the mini's target": pytest.approx((5.0 / 0.5) ** 5)}
+    assert c["target"] is None and c["predicted_passes"] is None and c["holdout"]["ratio"] == pytest.approx(1.0)
+    assert f"| mean of cases 1-4 | cascade | 16 | 3 | 5 x passes^-0.20 | - / - / {(5.0 / 0.5) ** 5:.2g} |" in (
+        out / "scaling.md").read_text()
+    # the paper's schedule for the nine together: 1.4e10 passes (1.5 epochs of ResNet50-1, 10 of each range model, 2 of each depth)
+    assert result["paper_passes"]["cascade"] == pytest.approx(1.4e10, rel=0.01)
     assert plt.imread(out / "scaling.png").shape[0] == 570 and (out / "scaling.csv").is_file()  # one row: the cases
-    lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")
+    lines = predicted_budget(out / "scaling.json", tmp_path / "none.json")  # the paper's numbers: not the cascade's
     assert len(lines) == 3 and all("(mean of cases 1-4)" in line and "no GPU rate measured yet" in line for line in lines)
     assert all("at width 16 " in line and "3 budgets; its check held: without its largest budget" in line for line in lines)
     gpu = tmp_path / "gpu.json"

@@ -46,6 +46,8 @@ def predicted_laws(scaling=SCALING) -> tuple[list[dict], list[Path]]:
         written = json.loads(path.read_text())
         fits, views = written["fits"], written.get("views", {})  # view -> its words, in the order to read them
         for model in sorted({m for by_model in fits.values() for m in by_model} - done_models):
+            if all(f.get("target", 0) is None for by_model in fits.values() for f in by_model.get(model, {}).values()):
+                continue  # no paper's number to reach (the cascade's range over 1-20 km)
             done_models.add(model)
             best = []  # (view, width, law): each view's best-tested law with a prediction
             for view, by_model in fits.items():
