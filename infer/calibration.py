@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from datagen.common.errors import ConfigError
+from datagen.problem.features import same_freqs
 
 ECE_BINS = 15
 
@@ -75,7 +76,7 @@ def calibrate(localizer, dataset=None, suite=None, factor: str = "in-prior") -> 
         meta, factors = read_suite(suite)
         if factor not in factors:
             raise ConfigError("--factor", factor, f"one of the suite's factors {sorted(factors)}")
-        if not np.allclose(meta["freqs_hz"], localizer.freqs_hz):
+        if not same_freqs(meta["freqs_hz"], localizer.freqs_hz):
             raise ConfigError("--suite", str(suite), "a suite at the bundle's frequencies")
         arrays, where = (lambda spec: model_arrays(factors[factor], spec)), f"{suite} ({factor})"
     else:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from datagen.common.errors import ConfigError
-from datagen.problem.features import features
+from datagen.problem.features import features, same_freqs
 from datagen.problem.labels import ModelSpec, step2_models
 from infer.calibration import softmax
 
@@ -148,7 +148,7 @@ class Localizer:
             raise ConfigError("input shape", tuple(x.shape), f"(..., {len(self.freqs_hz)}): the bundle's frequencies last")
         if x.size == 0:
             raise ConfigError("input shape", tuple(x.shape), f"at least one spectrum of {len(self.freqs_hz)} frequencies")
-        if freqs_hz is not None and not np.allclose(freqs_hz, self.freqs_hz):
+        if freqs_hz is not None and not same_freqs(freqs_hz, self.freqs_hz):
             raise ConfigError("--freqs", [float(freqs_hz[0]), float(freqs_hz[-1]), len(freqs_hz)],
                               f"the bundle's {len(self.freqs_hz)} frequencies {self.freqs_hz[0]:g}-{self.freqs_hz[-1]:g} Hz")
         if not np.isfinite(x).all():

@@ -29,6 +29,7 @@ import numpy as np
 
 from datagen.common.errors import ConfigError, check_out_dir
 from datagen.common.files import write_json, write_text
+from datagen.problem.features import same_freqs
 from infer.paper import CASES, PAPER
 
 RANGE_MODEL, DEPTH_MODEL = "ResNet50-2-2-R", "ResNet50-2-2-D"
@@ -262,10 +263,10 @@ def evaluate(models, data, out, backend: str = "torch", compare=None, baseline=N
     missing = [n for n in ("validation", *CASES) if not ds.has_eval(n)]
     if missing:
         raise ConfigError("--data", str(data), f"a dataset with the evaluation sets {missing}")
-    if not np.allclose(ds.freqs_hz, loc.freqs_hz):
+    if not same_freqs(ds.freqs_hz, loc.freqs_hz):
         raise ConfigError("--data", str(data), "a dataset of the bundle's frequencies")
     db = Dataset(replicas) if baseline and replicas else ds
-    if not np.allclose(db.freqs_hz, loc.freqs_hz):
+    if not same_freqs(db.freqs_hz, loc.freqs_hz):
         raise ConfigError("--replicas", str(replicas), "a replica database at the bundle's frequencies")
     # the compared bundle is read before any work: a bad one used to stop the run after the cases
     other = Localizer(compare, backend, need=(RANGE_MODEL, DEPTH_MODEL)) if compare else None  # all Fig. 10 uses

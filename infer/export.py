@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from datagen.common.errors import ConfigError
+from datagen.problem.features import same_freqs
 
 INT8 = "onnx-int8"  # OUT/onnx-int8/: the int8 files and check.json
 CHECK = "check.json"
@@ -71,7 +72,7 @@ def validation_features(bundle, data) -> dict[str, tuple[np.ndarray, np.ndarray]
     ds = Dataset(data)
     if not ds.has_eval("validation"):
         raise ConfigError("--data", str(data), "a dataset with its validation set (eval/validation.tar)")
-    if any(not np.allclose(ds.freqs_hz, e["features"]["freqs_hz"]) for e in models.values()):
+    if any(not same_freqs(ds.freqs_hz, e["features"]["freqs_hz"]) for e in models.values()):
         raise ConfigError("--data", str(data), "a dataset of the bundle's frequencies")
     out = {}
     for name, entry in models.items():

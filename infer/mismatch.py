@@ -39,6 +39,7 @@ import numpy as np
 
 from datagen.common.errors import ConfigError
 from datagen.common.files import write_json, write_text
+from datagen.problem.features import same_freqs
 from infer.evaluate import CONFIDENCE, mae_interval, mean_interval
 
 METHODS = ("networks", "mfp")
@@ -96,10 +97,10 @@ def evaluate_suite(models, data, suite_dir, out, backend: str = "torch", replica
     from infer.mfp import exhaustive
     suite, factors = read_suite(suite_dir, "--mismatch")
     loc = Localizer(models, backend)
-    if not np.allclose(suite["freqs_hz"], loc.freqs_hz):
+    if not same_freqs(suite["freqs_hz"], loc.freqs_hz):
         raise ConfigError("--mismatch", str(suite_dir), "a suite at the bundle's frequencies")
     db = Dataset(replicas or data)
-    if not np.allclose(db.freqs_hz, loc.freqs_hz):
+    if not same_freqs(db.freqs_hz, loc.freqs_hz):
         raise ConfigError("--replicas", str(replicas or data), "a replica database at the bundle's frequencies")
     names = list(factors)
     mags = np.concatenate([factors[f].mag for f in names])

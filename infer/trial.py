@@ -57,7 +57,7 @@ import numpy as np
 from datagen.common.errors import ConfigError, check_out_dir, check_range, check_seed
 from datagen.common.files import write_json, write_text
 from datagen.common.progress import Throttle
-from datagen.problem.features import features
+from datagen.problem.features import features, same_freqs
 from infer import frontend
 from infer.paper import PAPER
 
@@ -324,7 +324,7 @@ def run_trial(models, out, seed: int = SEED, pulses: int = PULSES, interval_s: f
     if baseline:
         from datagen.dataset.dataset import Dataset
         ds = Dataset(data)
-        if not np.allclose(ds.freqs_hz, loc.freqs_hz):
+        if not same_freqs(ds.freqs_hz, loc.freqs_hz):
             raise ConfigError("--data", data, "a dataset of the bundle's frequencies")
     space = Space.of_dataset(ds.info) if ds else Space.of_config(load_config("paper"))
     out.mkdir(parents=True, exist_ok=True)

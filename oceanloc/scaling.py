@@ -4,7 +4,9 @@ for, one power law per width, and the passes each law predicts for the paper's n
 
 The metric is what the paper reports for the model, in two views (VIEWS): the mean over cases 1-4,
 and the in-prior factor of a mismatch suite where the sweep was scored on one (--mismatch). ResNet50-1's step-1
-error (100 - accuracy, %), ResNet50-2-2-R's range MAE (km) and ResNet50-2-2-D's depth MAE (m). Per
+error (100 - accuracy, %), ResNet50-2-2-R's range MAE (km) and ResNet50-2-2-D's depth MAE (m); and
+where a sweep trained all nine models, the cascade's range MAE over 1-20 km (km) against their
+passes together, read at the mini's 0.5 km only (the paper reports no cascade figure). Per
 width, a least-squares line in log-log, metric = a * passes^-b, over that width's budgets (each one
 point, the mean over the seeds it was trained from, however many); the passes it predicts for the paper's
 best numbers (97.9 % step-1 accuracy, i.e. a 2.1 % error, 0.08 km and 0.2 m: Figs. 7 and 8, cases
@@ -54,9 +56,9 @@ from oceanloc.sweep import CASCADE, result_path
 METRIC = {"ResNet50-1": ("step-1 error % (100 - accuracy)", lambda acc: 100.0 - acc),
           "ResNet50-2-2-R": ("range MAE km", lambda mae: mae),
           "ResNet50-2-2-D": ("depth MAE m", lambda mae: mae),
-          "cascade": ("cascade range MAE km, 1-20 km", lambda mae: mae)}
+          CASCADE: ("cascade range MAE km, 1-20 km", lambda mae: mae)}
 MAE_KEY = {"ResNet50-2-2-R": "range_mae_km", "ResNet50-2-2-D": "depth_mae_m",  # the suite scores of the step-2 models
-           "cascade": "range_mae_km"}  # and of the cascade
+           CASCADE: "range_mae_km"}  # and of the cascade
 
 
 def paper_passes() -> dict:
@@ -411,8 +413,8 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
                    "suite's in-prior sha256): " + "; ".join(f"{m}: {k}" for m, k in named.items()) + "."), ""]
     if mfp:
         lines += [("Exhaustive MFP over the same replicas on the in-prior suite: " + "; ".join(
-            f"{asked}, {mfp[m]:.3g} {METRIC[m][0]} ({mfp[f'{m}_ci95'][0]:.3g}-{mfp[f'{m}_ci95'][1]:.3g})"
-            for m, asked in SEARCHED.items() if m in mfp) + "."), ""]
+            f"{asked}, {mfp[m]:.3g} {unit} ({mfp[f'{m}_ci95'][0]:.3g}-{mfp[f'{m}_ci95'][1]:.3g})"
+            for m, (asked, unit) in SEARCHED.items() if m in mfp) + "."), ""]
     names = list(targets()["ResNet50-1"])  # every target; a model without one (the cascade's paper figures) reads "-"
     lines += [("| view | model | width | budgets | law | passes to " + " / ".join(names)
                + " | check: the law without the largest budget, at it |"), "|---|---|---|---|---|---|---|"]
@@ -460,7 +462,7 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
 #: the figures the exhaustive search has beside a network's on the suite: the question it is asked
 #: whole (the interval, and the range over 1-20 km); the step-2 models answer inside their interval,
 #: which the search is not told, so it has none beside them
-SEARCHED = {"ResNet50-1": "ResNet50-1's question", CASCADE: "the cascade's range over 1-20 km"}
+SEARCHED = {"ResNet50-1": ("ResNet50-1's question", "% error"), CASCADE: ("the cascade's range over 1-20 km", "km of range MAE")}
 
 
 def mfp_in_prior(sources, suites: dict) -> dict | None:

@@ -41,12 +41,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from datagen.common.config_files import CONFIG_DIR, merge, read_yaml, resolve_config
 from datagen.common.errors import ConfigError, check_keys, check_out_dir
 from datagen.common.files import write_json, write_text
+from datagen.problem.features import same_freqs
 
 SWEEPS = CONFIG_DIR / "sweeps"
 NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
@@ -146,7 +146,7 @@ def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: l
     check_out_dir("--out", out)
     ds = Dataset(data)
     suite = read_suite(mismatch, "--mismatch")[0] if mismatch else None
-    if suite is not None and not np.allclose(suite["freqs_hz"], ds.freqs_hz):
+    if suite is not None and not same_freqs(suite["freqs_hz"], ds.freqs_hz):
         raise ConfigError("--mismatch", str(mismatch), f"a suite at the dataset's {len(ds.freqs_hz)} frequencies")
     names = [m["name"] for m in ds.info["models"]]
     unknown = [m for m in sweep.models if m not in names]
@@ -188,9 +188,10 @@ def run_sweep(job: SweepJob) -> list[dict]:
     if {m["name"] for m in job.dataset.info["models"]} <= set(job.sweep.models):  # each variant a whole bundle
         from infer.mismatch import cascade_suite
         for variant in job.checked:
-            result = result_path(out, variant, CASCADE)
-            if not result.is_file():
-                write_json(result, cascade_row([r for r in rows if r["variant"] == variant], out / variant, job.dataset))
+            result, mine = result_path(out, variant, CASCADE), [r for r in rows if r["variant"] == variant]
+            # scored again where a model was retrained since (a row's steps, and so the nine's, moved)
+            if not result.is_file() or json.loads(result.read_text())["steps"] != sum(r["steps"] for r in mine):
+                write_json(result, cascade_row(mine, out / variant, job.dataset))
             row = with_suite(result, suite, lambda variant=variant: cascade_suite(out / variant, job.mismatch))
             rows.append({"variant": variant, **row})
     if suite is not None:

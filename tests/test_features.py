@@ -3,7 +3,7 @@ import pytest
 
 from datagen.common.errors import ConfigError
 from datagen.problem import features as feat
-from datagen.problem.features import features, minmax, piecewise, segments
+from datagen.problem.features import features, minmax, piecewise, same_freqs, segments
 
 
 def reference(x, n_f=20):
@@ -174,3 +174,11 @@ def test_features_on_a_tensor_equal_the_loaders_bit_for_bit(q, n_freqs, n_f):
     assert got.dtype == torch.float32
     np.testing.assert_array_equal(got.numpy(), ref)  # NaN where NaN, equal elsewhere
     assert np.isnan(ref[3]).all() and not np.isnan(ref[:3]).any()
+
+
+def test_same_freqs_needs_one_grid_not_one_that_broadcasts():
+    grid = np.arange(100.0, 201.0)
+    assert same_freqs(grid, list(grid)) and same_freqs(grid, grid + 1e-9)
+    assert not same_freqs(grid, grid + 1.0)
+    assert not same_freqs(grid, grid[:50])  # np.allclose raises here
+    assert not same_freqs(np.full(101, 150.0), [150.0])  # and np.allclose broadcasts this to True

@@ -60,6 +60,7 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
     from infer.cascade import Localizer
+    from infer.evaluate import cascade_test
     from oceanloc.scaling import scaling
     data = tiny_dataset[0]
     subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
@@ -76,8 +77,11 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     c = json.loads((out / "base" / "cascade.json").read_text())
     assert c["samples"] == sum(int(rows[m]["samples"]) for m in models) == int(rows["cascade"]["samples"])
     assert c["seconds"] == pytest.approx(sum(float(rows[m]["seconds"]) for m in models), abs=0.1)
-    assert all(0 <= c[case] <= 19 for case in ("case1", "case2", "case3", "case4"))
-    loc = Localizer(out / "base")  # on the suite: the bundle's own cascade, sample by sample, against continuous truths
+    loc = Localizer(out / "base")  # the whole cascade over 1-20 km on each case, and on the suite sample by sample
+    assert [c[case] for case in ("case1", "case2", "case3", "case4")] == [
+        cascade_test(loc, Dataset(data), case)["range_mae_km"] for case in ("case1", "case2", "case3", "case4")]
+    assert float(rows["ResNet50-2-1-R"]["mm:in-prior"]) == json.loads(  # its own range MAE inside 1-5 km
+        (out / "base" / "ResNet50-2-1-R" / "sweep.json").read_text())["mismatch"]["factors"]["in-prior"]["range_mae_km"]
     for name, f in factors.items():
         got = c["mismatch"]["factors"][name]
         assert got["error"] == pytest.approx(loc.localize(f.mag).range_km - f.range_m / 1e3)
@@ -168,11 +172,20 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     ({"a/b": {}}, ("ResNet50-2-2-R",), "variants"),
     ({"ok": {}}, ("ResNet50-9",), "models"),
     ({"ok": {}}, ("ResNet50-2-2-R",), "--variants"),
+    ({"ok": {}}, ("ResNet50-2-2-R",), "--mismatch"),
 ])
-def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tmp_path, variants, models, field, capsys):
+def test_bad_sweeps_stop_in_one_line_before_any_work(tiny_dataset, tiny_suite, tmp_path, variants, models, field, capsys):
+    import shutil
+
     from oceanloc.cli import main  # in process: the command's one-line errors, without a start-up each
     out = tmp_path / "sweep"
     extra = ["--variants", "nope"] if field == "--variants" else []
+    if field == "--mismatch":  # a suite at frequencies 1 Hz above the dataset's: its samples are other features
+        shutil.copytree(tiny_suite, tmp_path / "suite")
+        header = json.loads((tmp_path / "suite" / "suite.json").read_text())
+        header["freqs_hz"] = [f + 1.0 for f in header["freqs_hz"]]
+        (tmp_path / "suite" / "suite.json").write_text(json.dumps(header))
+        extra = ["--mismatch", str(tmp_path / "suite")]
     code = main(["sweep", "--sweep", str(sweep_file(tmp_path, variants, models)), "--data", str(tiny_dataset[0]),
                  "--out", str(out), *extra])
     lines = capsys.readouterr().err.strip().splitlines()

@@ -136,3 +136,11 @@ def _check_dtype(dtype) -> np.dtype:
     if d not in (np.float16, np.float32, np.float64):
         raise ConfigError("dtype", str(d), "float16, float32 or float64")
     return d
+
+
+def same_freqs(a, b) -> bool:
+    """Whether two frequency grids (Hz) are one: as many frequencies, each equal to float tolerance.
+    np.allclose alone broadcasts a grid of one frequency against any other and raises on two lengths,
+    where a check of a user's input must answer in one line."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return a.shape == b.shape and bool(np.allclose(a, b))

@@ -11,14 +11,17 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from oceanloc.scaling import VIEWS, scaling
+    from oceanloc.scaling import MINI, VIEWS, scaling
     result = scaling(args.runs, args.out)
     for view, fits in result["fits"].items():
         for model, by_width in fits.items():
             for width, f in sorted(by_width.items(), key=lambda kv: int(kv[0])):
                 law = f"metric = {f['a']:.3g} x passes^{-f['b']:.3f}" if "b" in f else "no fit (fewer than two budgets)"
+                mini = (f.get("predictions") or {}).get(MINI)  # a model with no paper's figure (the cascade)
                 pred = (f"; the paper's {f['target']:g} after ~{f['predicted_passes']:.2g} passes (a power law "
-                        f"extrapolated beyond the runs)" if f.get("predicted_passes") else "")
+                        f"extrapolated beyond the runs)" if f.get("predicted_passes") else
+                        f"; {MINI} after ~{mini:.2g} passes (a power law extrapolated beyond the runs)"
+                        if f.get("target") is None and mini else "")
                 print(f"{VIEWS[view]}, {model} width {width}: {f['runs']} runs, {law}{pred}")
                 if "holdout" in f:
                     h = f["holdout"]
