@@ -194,6 +194,13 @@ def cascade_test(loc, dataset, set_name: str) -> dict:
             "range_km": (r / 1e3).tolist(), "range_pred_km": est.range_km.tolist()}
 
 
+def cascade_tests(bundle, dataset, sets) -> dict:
+    """A whole bundle's cascade_test on each set (model_tests' counterpart for the cascade)."""
+    from infer.cascade import Localizer
+    loc = Localizer(bundle)
+    return {s: cascade_test(loc, dataset, s) for s in sets}
+
+
 MFP_PARTS = (("step1", "step1"), ("step2-range", "range"), ("step2-depth", "depth"))
 
 

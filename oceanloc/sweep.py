@@ -222,14 +222,13 @@ def with_suite(result: Path, suite: dict | None, scores) -> dict:
 def cascade_row(rows: list[dict], bundle: Path, ds) -> dict:
     """The cascade of a variant that trained every model (its rows): their passes and fit times
     together, and on each of the paper's cases the cascade's range MAE over 1-20 km at 12 m
-    (infer.evaluate.cascade_test: the mini's fourth target)."""
-    from infer.cascade import Localizer
-    from infer.evaluate import cascade_test
+    (infer.evaluate.cascade_tests: the mini's fourth target)."""
+    from infer.evaluate import cascade_tests
     from infer.paper import CASES
-    loc = Localizer(bundle)
+    tests = cascade_tests(bundle, ds, CASES)
     return {"model": CASCADE, "steps": sum(r["steps"] for r in rows), "batch_size": rows[0]["batch_size"],
             "samples": sum(r["samples"] for r in rows), "seconds": round(sum(r["seconds"] for r in rows), 1),
-            "test": "range_mae_km", **{c: cascade_test(loc, ds, c)["range_mae_km"] for c in CASES}}
+            "test": "range_mae_km", **{c: tests[c]["range_mae_km"] for c in CASES}}
 
 
 def suite_id(suite: dict) -> dict:
