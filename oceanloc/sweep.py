@@ -19,8 +19,8 @@ MAE (the validation environment, what a recipe is chosen on), and infer.evaluate
 (what is reported, not chosen on) where the paper tests the model alone. A finished variant's
 OUT/<variant>/<model>/sweep.json is kept and not retrained. A sweep of every model of the dataset
 makes each variant a whole bundle, and scores its cascade as one more row (model `cascade`, its
-passes and time the nine models' together, kept in OUT/<variant>/cascade.json): the range MAE over
-1-20 km on cases 1-4 (infer.evaluate.cascade_test). Writes OUT/sweep.csv and OUT/sweep.md.
+passes and time the nine models' together, kept in OUT/<variant>/cascade.json while its nine networks
+are the ones it scored): the range MAE over 1-20 km on cases 1-4 (infer.evaluate.cascade_test). Writes OUT/sweep.csv and OUT/sweep.md.
 
 With --mismatch SUITE (`python -m datagen mismatch`) every model is also scored alone on each of the
 suite's factors (infer.mismatch.alone_suite: step-1 accuracy, or the range or depth MAE inside its
@@ -54,6 +54,8 @@ RESULT = "sweep.json"
 #: a sweep that trains every model of the dataset scores each variant's cascade too: this row, kept in
 #: OUT/<variant>/CASCADE_RESULT
 CASCADE, CASCADE_RESULT = "cascade", "cascade.json"
+#: what a kept row holds beyond the table's columns: per-sample suite scores, the cascade's nine networks
+KEPT_ONLY = ("mismatch", "models")
 
 
 @dataclass(frozen=True)
@@ -189,8 +191,7 @@ def run_sweep(job: SweepJob) -> list[dict]:
         from infer.mismatch import cascade_suite
         for variant in job.checked:
             result, mine = result_path(out, variant, CASCADE), [r for r in rows if r["variant"] == variant]
-            # scored again where a model was retrained since (a row's steps, and so the nine's, moved)
-            if not result.is_file() or json.loads(result.read_text())["steps"] != sum(r["steps"] for r in mine):
+            if not cascade_kept(result, mine):
                 write_json(result, cascade_row(mine, out / variant, job.dataset))
             row = with_suite(result, suite, lambda variant=variant: cascade_suite(out / variant, job.mismatch))
             rows.append({"variant": variant, **row})
@@ -219,6 +220,18 @@ def with_suite(result: Path, suite: dict | None, scores) -> dict:
     return row
 
 
+def cascade_of(rows: list[dict]) -> dict:
+    """Which nine networks a cascade row scored: each model's steps and best val_loss. A model retrained
+    since (its result removed after a fix, say) reads another val_loss even at the same steps; one
+    retrained to the same network (the same seed and CPU) reads the same, and its cascade stands."""
+    return {r["model"]: [r["steps"], r["best_val_loss"]] for r in rows}
+
+
+def cascade_kept(result: Path, rows: list[dict]) -> bool:
+    """Whether a variant's kept cascade row scored the models of these rows."""
+    return result.is_file() and json.loads(result.read_text()).get("models") == cascade_of(rows)
+
+
 def cascade_row(rows: list[dict], bundle: Path, ds) -> dict:
     """The cascade of a variant that trained every model (its rows): their passes and fit times
     together, and on each of the paper's cases the cascade's range MAE over 1-20 km at 12 m
@@ -228,7 +241,7 @@ def cascade_row(rows: list[dict], bundle: Path, ds) -> dict:
     tests = cascade_tests(bundle, ds, CASES)
     return {"model": CASCADE, "steps": sum(r["steps"] for r in rows), "batch_size": rows[0]["batch_size"],
             "samples": sum(r["samples"] for r in rows), "seconds": round(sum(r["seconds"] for r in rows), 1),
-            "test": "range_mae_km", **{c: tests[c]["range_mae_km"] for c in CASES}}
+            "test": "range_mae_km", **{c: tests[c]["range_mae_km"] for c in CASES}, "models": cascade_of(rows)}
 
 
 def suite_id(suite: dict) -> dict:
@@ -268,7 +281,7 @@ def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
 def write_table(rows: list[dict], out) -> None:
     """OUT/sweep.csv (every column) and OUT/sweep.md (the table to read); a model's mismatch scores
     are one column per factor (mm:<factor>), its per-sample results only in its sweep.json."""
-    rows = [{**{k: v for k, v in r.items() if k != "mismatch"},
+    rows = [{**{k: v for k, v in r.items() if k not in KEPT_ONLY},
              **{f"mm:{f}": headline(v, r.get("test", "")) for f, v in r.get("mismatch", {}).get("factors", {}).items()}}
             for r in rows]
     cols = list(dict.fromkeys(k for r in rows for k in r))

@@ -75,6 +75,8 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     assert list(rows) == [*models, "cascade"]
     assert rows["ResNet50-2-1-R"]["test"] == "" and rows["ResNet50-2-1-R"]["case1"] == ""  # tested in the cascade only
     c = json.loads((out / "base" / "cascade.json").read_text())
+    assert c["models"] == {m: [int(rows[m]["steps"]), float(rows[m]["best_val_loss"])] for m in models}  # what it scored
+    assert "models" not in rows["cascade"]  # the table's columns, not the kept row's networks
     assert c["samples"] == sum(int(rows[m]["samples"]) for m in models) == int(rows["cascade"]["samples"])
     assert c["seconds"] == pytest.approx(sum(float(rows[m]["seconds"]) for m in models), abs=0.1)
     loc = Localizer(out / "base")  # the whole cascade over 1-20 km on each case, and on the suite sample by sample
@@ -164,6 +166,21 @@ def test_a_sweep_scores_its_models_and_the_search_on_a_mismatch_suite(tiny_datas
     bad = subprocess.run([sys.executable, "-m", "oceanloc", "profiles", "--runs", f"iso={out}",
                           "--mismatch", str(tiny_suite), "--out", str(tmp_path / "q")], cwd=ROOT, capture_output=True, text=True)
     assert bad.returncode == 2 and "found base, later" in bad.stderr and not (tmp_path / "q").exists(), bad.stderr
+
+
+def test_a_kept_cascade_stands_while_its_nine_networks_do(tmp_path):
+    """A cascade row is scored again when one of its models was retrained to another network (another
+    best val_loss at the same steps), not when a model is retrained to the same one."""
+    from oceanloc.sweep import cascade_kept, cascade_of
+    rows = [{"model": f"M{i}", "steps": 4, "best_val_loss": 1.0 + i / 3} for i in range(9)]
+    result = tmp_path / "cascade.json"
+    assert not cascade_kept(result, rows)  # nothing kept yet
+    result.write_text(json.dumps({"steps": 36, "models": cascade_of(rows)}))
+    assert cascade_kept(result, [dict(r) for r in rows])
+    assert not cascade_kept(result, [*rows[:8], {**rows[8], "best_val_loss": 0.9}])  # retrained: another network
+    assert not cascade_kept(result, [*rows[:8], {**rows[8], "steps": 6}])
+    result.write_text(json.dumps({"steps": 36}))  # written before it named its networks
+    assert not cascade_kept(result, rows)
 
 
 @pytest.mark.parametrize("variants, models, field", [
