@@ -3,8 +3,8 @@
 # against the nine models' passes together. b1 and b2 are the first two budgets of mini-scaling.yaml
 # (ResNet50-1, the range models) and mini-scaling-depth.yaml (the depth models): its ResNet50-1,
 # ResNet50-2-2-R and -2-2-D there are the same networks (seed 0, fp32: on one CPU family the same
-# bits); b0 halves b1. The next budget, when the CPU-hours are there: w16-b3 (interval 0.06, range
-# 0.1, depth 0.06; twice b2's passes). Commands: docs/mini/README.md, section 3.
+# bits); b0 halves b1; w16-b3 doubles b2 (the Zen 4 ran b0-b2, a Zen 3 all four). Commands:
+# docs/mini/README.md, section 3.
 config: mini
 models: [ResNet50-1, ResNet50-2-1-R, ResNet50-2-1-D, ResNet50-2-2-R, ResNet50-2-2-D, ResNet50-2-3-R, ResNet50-2-3-D,
          ResNet50-2-4-R, ResNet50-2-4-D]
