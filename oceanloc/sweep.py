@@ -29,8 +29,9 @@ range over 1-20 km) and the exhaustive search over DATA's replicas on
 the same samples, once per sweep, suite and dataset (infer.mismatch.mfp_suite, OUT/mfp-mismatch.json,
 which names the dataset by its id): so two sweeps on two datasets (isovelocity and drawn profiles,
 say) compare networks and search under the same suite. Scored on a suite, each model of every variant
-is also paired against the first variant's on the suite's in-prior samples (the change of its metric,
-with a 95 % interval over environments), and each step-2 model's posterior-median read-out against its
+is also paired against the first variant that trained it on as many samples (equal passes: a change of
+recipe, not of budget) on the suite's in-prior samples (the change of its metric, with a 95 % interval
+over environments), and each step-2 model's posterior-median read-out against its
 own argmax: OUT/paired.json, and a table in OUT/sweep.md.
 """
 from __future__ import annotations
@@ -225,7 +226,8 @@ def sample_scores(scores: dict, key: str = "error") -> np.ndarray:
 
 
 def paired_rows(rows: list[dict]) -> list[dict]:
-    """Each (variant, model) against the first variant's same model on the in-prior samples, and each
+    """Each (variant, model) against the first variant's same model trained on as many samples (a
+    comparison at equal passes), on the in-prior samples, and each
     step-2 model's median read-out against its argmax, as infer.evaluate.paired_difference gives them."""
     from infer.evaluate import paired_difference
     scored = [r for r in rows if PAIRED_FACTOR in r.get("mismatch", {}).get("factors", {})
@@ -234,7 +236,7 @@ def paired_rows(rows: list[dict]) -> list[dict]:
     for r in scored:
         f = r["mismatch"]["factors"][PAIRED_FACTOR]
         metric = "step1_accuracy_points" if "correct" in f else next(k for k in f if k.endswith(("_km", "_m")))
-        base = next(b for b in scored if b["model"] == r["model"])
+        base = next(b for b in scored if b["model"] == r["model"] and b.get("samples") == r.get("samples"))
         if base is not r:
             g = base["mismatch"]["factors"][PAIRED_FACTOR]
             if g["env"] == f["env"]:

@@ -514,14 +514,16 @@ def test_every_shipped_sweep_loads_and_its_variants_check(name, tmp_path):
 
 
 def test_paired_rows_pair_each_variant_with_the_first_on_the_same_samples():
-    """oceanloc.sweep.paired_rows: a variant's step-1 accuracy and range MAE minus the first variant's on
-    the same in-prior samples (points of accuracy, km), and a step-2 model's median read-out minus its
-    argmax; a variant scored on other samples is not paired."""
+    """oceanloc.sweep.paired_rows: a variant's step-1 accuracy and range MAE minus the first variant's
+    trained on as many samples, on the same in-prior samples (points of accuracy, km), and a step-2
+    model's median read-out minus its argmax; a variant scored on other samples, or trained on another
+    budget, is not paired with it."""
     from oceanloc.sweep import paired_rows
     env = [0, 0, 1, 1, 2, 2]
 
-    def row(variant, model, **f):
-        return {"variant": variant, "model": model, "mismatch": {"factors": {"in-prior": {"env": env, **f}}}}
+    def row(variant, model, samples=384, **f):
+        return {"variant": variant, "model": model, "samples": samples,
+                "mismatch": {"factors": {"in-prior": {"env": env, **f}}}}
     rows = [row("a", "ResNet50-1", correct=[1, 0, 1, 0, 1, 0]),
             row("a", "ResNet50-2-2-R", range_mae_km=0.0, error=[1, -1, 2, 2, 0, 0], error_argmax=[1, 1, 3, 3, 1, 1]),
             row("b", "ResNet50-1", correct=[1, 1, 1, 1, 1, 0]),
@@ -531,5 +533,10 @@ def test_paired_rows_pair_each_variant_with_the_first_on_the_same_samples():
     assert got[("b", "ResNet50-2-2-R", "a")]["difference"] == pytest.approx(2 / 6 - 1)
     assert got[("a", "ResNet50-2-2-R", "a, argmax read-out")]["difference"] == pytest.approx(1 - 10 / 6)
     assert got[("b", "ResNet50-2-2-R", "a")]["metric"] == "range_mae_km" and len(got) == 4
+    # a longer budget is paired with the first at its own budget (c with d), not with a
+    rows += [row("c", "ResNet50-1", samples=768, correct=[0] * 6), row("d", "ResNet50-1", samples=768, correct=[1] * 6)]
+    against = {(p["variant"], p["model"]): p["against"] for p in paired_rows(rows) if "argmax" not in p["against"]}
+    assert against == {("b", "ResNet50-1"): "a", ("b", "ResNet50-2-2-R"): "a", ("d", "ResNet50-1"): "c"}
+    assert next(p for p in paired_rows(rows) if p["variant"] == "d")["difference"] == pytest.approx(100)
     rows[3]["mismatch"]["factors"]["in-prior"]["env"] = [9] * 6
     assert ("b", "ResNet50-2-2-R", "a") not in {(p["variant"], p["model"], p["against"]) for p in paired_rows(rows)}
