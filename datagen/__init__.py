@@ -2,4 +2,4 @@
 
 Units inside: m, m/s, Hz, g/cm3, dB/wavelength. km and dB appear only at the edges (CLI, plots).
 """
-__version__ = "0.3.0"
+__version__ = "0.4.0"

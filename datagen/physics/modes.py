@@ -7,14 +7,16 @@ speed, KRAKEN's cHigh), lossless modes first and attenuation added by first-orde
 Method (not KRAKEN's finite differences, but the same continuous problem solved to ~1e-11):
 the depth equation (u'/rho)' + (omega^2/c^2 - k^2) u / rho = 0 is integrated as the 2-vector
 y = (u, u'/rho) through sublayers. In an isovelocity sublayer the propagator is exact (cos/sin or
-cosh/sinh). Where c varies, sublayers use the 4th-order Magnus propagator (two Gauss points),
+cosh/sinh). Where c varies, sublayers use the 6th-order Magnus propagator (three Gauss points),
 which stays exact for constant c. The Pruefer angle theta, with tan(theta) = u / (u'/rho), counts
 the zeros of u exactly (phase advance in oscillatory sublayers, sign changes in evanescent ones).
 Two sweeps, down from the surface and up from the basement condition, meet at the slowest sound
 speed; Theta(k^2), the sum of their angles there minus pi, is continuous and strictly decreasing,
 and mode m (m = 0, 1, ...) is its root Theta = m*pi. The mode count is read from Theta at the
-cutoff, so no mode can be missed or doubled; roots are polished by a safeguarded Newton
-iteration (slope from the Pruefer identity) over every (frequency, mode) pair at once.
+cutoff, so no mode can be missed or doubled. The whole band is solved in one compiled pass: each
+root is polished by a safeguarded Newton iteration (slope from the Pruefer identity) on the bracket
+that the previous mode's root opens, started from the same mode's roots at the previous two
+frequencies, so a root costs about two shootings.
 
 Conventions (KRAKEN's): time dependence such that the field goes as exp(-i k r), so Im k < 0;
 modes normalized to integral(phi^2 / rho dz) = 1 including the basement tail; rho in g/cm3.
@@ -28,7 +30,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 
 from datagen.physics.environment import Environment
 
@@ -36,14 +38,18 @@ from datagen.physics.environment import Environment
 DB_WL_PER_LOSS_TANGENT = 40.0 * np.pi * np.log10(np.e)
 #: KRAKEN's margin above the cutoff: XMin = 1.00001 omega^2 / cHigh^2
 CUTOFF_MARGIN = 1.00001
-#: Magnus sublayers per wavelength where the sound speed varies
-MAGNUS_PER_WAVELENGTH = 12
+#: Magnus sublayers per wavelength where the sound speed varies: at 6 the 6th-order step's k is
+#: within 1e-9 of a 16x finer solve on drawn profiles (the 4th-order step needed 12 for 2e-9)
+MAGNUS_PER_WAVELENGTH = 6
 #: largest evanescent growth exponent per sublayer (keeps cosh far from overflow)
 MAX_GROWTH_PER_SUBLAYER = 40.0
-#: Newton stops when its step in x = sqrt(k_top^2 - k^2) is below this fraction of the span of x searched
-NEWTON_RTOL = 1e-10
-_GAUSS = np.array([0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6])
-_SQRT3_12 = math.sqrt(3.0) / 12.0
+#: Newton stops when its step in x = sqrt(k_top^2 - k^2) is below this fraction of the span of x
+#: searched; the root is then the point last shot (its states give the shapes), within about one
+#: such step of the polished root: k within 1e-12 (relative)
+NEWTON_RTOL = 1e-12
+#: the three Gauss-Legendre points of a sublayer, as fractions of its thickness
+_GAUSS = np.array([0.5 - np.sqrt(15) / 10, 0.5, 0.5 + np.sqrt(15) / 10])
+_SQRT15_3 = math.sqrt(15.0) / 3.0
 
 
 def complex_slowness2(speed_m_s, attenuation_db_wl):
@@ -59,7 +65,7 @@ class Sublayers:
     top_m: np.ndarray  # (J,)
     thickness_m: np.ndarray  # (J,)
     density_g_cm3: np.ndarray  # (J,)
-    slowness2_gauss: np.ndarray  # (J, 2) Re(1/c~^2) at the Gauss points, s^2/m^2 (KRAKEN's lossless problem)
+    slowness2_gauss: np.ndarray  # (J, 3) Re(1/c~^2) at the Gauss points, s^2/m^2 (KRAKEN's lossless problem)
     slowness2_mid: np.ndarray  # (J,) complex 1/c~^2 at the midpoint, for the attenuation
     nodes: tuple  # per layer (depth_m, speed_m_s, attenuation_db_wl), to evaluate c anywhere
     match: int  # boundary where the sweeps meet: the deepest node of slowest sound
@@ -79,24 +85,22 @@ class Sublayers:
                     n = int(np.ceil(h * MAGNUS_PER_WAVELENGTH * fmax_hz / min(c0, c1)))
                 growth = h * 2 * np.pi * fmax_hz * np.sqrt(max(0.0, 1 / cmin**2 - 1 / max(c0, c1) ** 2))
                 n = max(n, int(np.ceil(growth / MAX_GROWTH_PER_SUBLAYER)))
-                edges = z0 + h * np.arange(n + 1) / n
-                for a, b in zip(edges[:-1], edges[1:]):
-                    zg = a + (b - a) * _GAUSS
-                    cg = c0 + (c1 - c0) * (zg - z0) / h
-                    cm = c0 + (c1 - c0) * (0.5 * (a + b) - z0) / h
-                    tops.append(a)
-                    hs.append(b - a)
-                    rhos.append(lay.density_g_cm3)
-                    s2g.append(complex_slowness2(cg, lay.attenuation_db_wl).real)
-                    s2m.append(complex_slowness2(cm, lay.attenuation_db_wl))
+                edges = z0 + h * np.arange(n + 1) / n  # a segment's n sublayers at once
+                a, b = edges[:-1], edges[1:]
+                zg = a[:, None] + (b - a)[:, None] * _GAUSS
+                tops.append(a)
+                hs.append(b - a)
+                rhos.append(np.full(n, lay.density_g_cm3))
+                s2g.append(complex_slowness2(c0 + (c1 - c0) * (zg - z0) / h, lay.attenuation_db_wl).real)
+                s2m.append(complex_slowness2(c0 + (c1 - c0) * (0.5 * (a + b) - z0) / h, lay.attenuation_db_wl))
         nodes = tuple((lay.depth_m, lay.speed_m_s, lay.attenuation_db_wl) for lay in env.layers())
-        tops = np.array(tops)
+        tops, hs, rhos, s2g, s2m = (np.concatenate(v) for v in (tops, hs, rhos, s2g, s2m))
         bounds = np.append(tops, tops[-1] + hs[-1])
         slow = np.concatenate([complex_slowness2(c, a).real for _, c, a in nodes])
         node_z = np.concatenate([z for z, _, _ in nodes])
         deepest = node_z[slow == slow.max()].max()
         match = int(np.argmin(np.abs(bounds - deepest)))
-        return cls(tops, np.array(hs), np.array(rhos), np.array(s2g), np.array(s2m), nodes, match)
+        return cls(tops, hs, rhos, s2g, s2m, nodes, match)
 
     @property
     def max_slowness2(self) -> float:
@@ -124,30 +128,48 @@ def basement_decay(lam, omega2, slowness2_b):
 
 
 @njit(cache=True)
-def _step(u0, v0, h, rho, q1, q2):
-    """Propagate y = (u, u'/rho) down one sublayer of thickness h (m).
-
-    q1, q2: omega^2/c^2 - k^2 (1/m^2) at the two Gauss points. Returns (u1, v1, zeros of u in
-    (0, h], integral of u^2 dz over the sublayer). The propagator is exp(Omega) = C I + S Omega
-    with Omega the 4th-order Magnus exponent; its diagonal term a vanishes for constant c,
-    where the step is exact.
-    """
-    a = _SQRT3_12 * h * h * (q2 - q1)
-    qbar = 0.5 * (q1 + q2)
-    sigma = a * a - h * h * qbar  # eigenvalue^2 of Omega: > 0 evanescent, < 0 oscillatory
+def _propagator(h, rho, q1, q2, q3):
+    """exp(Omega) = C I + S Omega over one sublayer of thickness h (m), Omega = [[a, b], [c, -a]] the
+    6th-order Magnus exponent (Blanes, Casas, Oteo and Ros, Phys. Rep. 470, 2009) of y = (u, u'/rho),
+    from A = [[0, rho], [-q/rho, 0]] at the three Gauss points (q = omega^2/c^2 - k^2, 1/m^2).
+    Omega stays traceless, and reduces to h A exactly for constant c, where the step is exact.
+    Returns (a, b, c, sigma = a^2 + b c, r = sqrt|sigma|, C, S)."""
+    # alpha1 = h A(q2), alpha2 = sqrt(15) h / 3 (A3 - A1), alpha3 = 10 h / 3 (A3 - 2 A2 + A1); the last
+    # two have only a lower-left entry, so every commutator is a few products of these scalars
+    B, c1 = h * rho, -h * q2 / rho
+    c2 = -_SQRT15_3 * h * (q3 - q1) / rho
+    c3 = -(10.0 / 3.0) * h * (q3 - 2.0 * q2 + q1) / rho
+    # X = -20 alpha1 - alpha3 + [alpha1, alpha2], Y = alpha2 - [alpha1, 2 alpha3 + [alpha1, alpha2]] / 60
+    ax, bx, cx = B * c2, -20.0 * B, -20.0 * c1 - c3
+    ay, by, cy = -B * c3 / 30.0, B * B * c2 / 30.0, c2 - c1 * B * c2 / 30.0
+    # Omega = alpha1 + alpha3 / 12 + [X, Y] / 240
+    a = (bx * cy - by * cx) / 240.0
+    b = B + (ax * by - ay * bx) / 120.0
+    c = c1 + c3 / 12.0 + (cx * ay - cy * ax) / 120.0
+    sigma = a * a + b * c  # eigenvalue^2 of Omega: > 0 evanescent, < 0 oscillatory
     r = math.sqrt(abs(sigma))
-    osc = sigma < 0.0
-    if osc:
+    if sigma < 0.0:
         C = math.cos(r)
         S = math.sin(r) / r if r > 1e-150 else 1.0
     else:
         C = math.cosh(r)
         S = math.sinh(r) / r if r > 1e-150 else 1.0
-    beta = a * u0 + h * rho * v0  # (Omega y0)_u
+    return a, b, c, sigma, r, C, S
+
+
+@njit(cache=True)
+def _step(u0, v0, h, rho, q1, q2, q3):
+    """Propagate y = (u, u'/rho) down one sublayer of thickness h (m) by `_propagator`.
+
+    q1, q2, q3: omega^2/c^2 - k^2 (1/m^2) at the three Gauss points. Returns (u1, v1, zeros of u in
+    (0, h], integral of u^2 dz over the sublayer)."""
+    a, b, c, sigma, r, C, S = _propagator(h, rho, q1, q2, q3)
+    beta = a * u0 + b * v0  # (Omega y0)_u
     u1 = C * u0 + S * beta
-    v1 = C * v0 + S * (-(h * qbar / rho) * u0 - a * v0)
-    # zeros: oscillatory u = R sin(r t + phi0); evanescent u has at most one, at a sign change
-    if osc:
+    v1 = C * v0 + S * (c * u0 - a * v0)
+    # zeros: oscillatory u = R sin(r t + phi0) has floor((phi0 + r) / pi) of them, which is its sign
+    # change when r < pi (0 or 1 zero: the Magnus sublayers); evanescent u has at most one, likewise
+    if sigma < 0.0 and r >= math.pi:
         zeros = math.floor((_angle(u0 * r, beta) + r) / math.pi)
     else:
         zeros = 1.0 if u0 * u1 < 0.0 else 0.0
@@ -171,76 +193,135 @@ def _angle(u, v):
     return 0.0 if t >= math.pi else t
 
 
-@vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
-def _partial_u(u0, v0, h, rho, q1, q2):
-    """u after a (partial) step: mode shapes between sublayer boundaries."""
-    return _step(u0, v0, h, rho, q1, q2)[0]
+@njit(cache=True)
+def _shapes_kernel(count, omega2, lam, u0, w0, amp, j_of, dz, rho, s2, below, tail, out):
+    """out[f, m, z] = phi_m(z) at frequency f: u after the partial step dz from the start of the
+    sublayer j_of[z] (Gauss-point slownesses s2[z] of that partial step), times the start's
+    amplitude; below the sediment (below[z] > 0) the basement tail times exp(-gamma below[z])
+    (tail = (amplitude, gamma) per mode). Padding (m >= count[f]) is 0."""
+    F, M, Z = out.shape
+    for f in range(F):
+        for m in range(M):
+            if m >= count[f]:
+                out[f, m, :] = 0.0
+                continue
+            L = lam[f, m]
+            for z in range(Z):
+                if below[z] > 0.0:
+                    out[f, m, z] = tail[f, m, 0] * math.exp(-tail[f, m, 1] * below[z])
+                    continue
+                j = j_of[z]
+                a, b, c, sigma, r, C, S = _propagator(dz[z], rho[j], omega2[f] * s2[z, 0] - L, omega2[f] * s2[z, 1] - L,
+                                                      omega2[f] * s2[z, 2] - L)
+                out[f, m, z] = amp[f, m, j] * (C * u0[f, m, j] + S * (a * u0[f, m, j] + b * w0[f, m, j]))
 
 
 @njit(cache=True)
-def _shoot_kernel(omega2, lam, slow_g, thick, rho, match, rho_b, sb_re, sb_im, keep,
-                  theta, slope, starts, integrals, ends):
-    """Shoot every (omega2, lam) pair down from the surface and up from the basement to the
-    matching boundary. Each sweep grows into its direction of integration (the matching
-    boundary sits at the slowest speed, so evanescent regions lie beyond it), which keeps Theta
-    smooth. Going up, (u, -u'/rho) obeys the same equations in the flipped depth, so `_step`
-    serves both ways. The slope follows from the Pruefer identity
-    d(theta)/d(k^2) = -integral(u^2/rho) / |y|^2. Writes theta, slope and, if keep, each
-    sublayer's starting state (u, w, log scale) and integral, and the two end states."""
+def _shoot_pair(w2, L, slow_g, thick, rho, match, rho_b, sb_re, sb_im, keep, starts, integrals, ends):
+    """Shoot one (omega2, lam) pair down from the surface and up from the basement to the matching
+    boundary; returns (Theta, dTheta/d(k^2)). Each sweep grows into its direction of integration
+    (the matching boundary sits at the slowest speed, so evanescent regions lie beyond it), which
+    keeps Theta smooth. Going up, (u, -u'/rho) obeys the same equations in the flipped depth, so
+    `_step` serves both ways. The slope follows from the Pruefer identity
+    d(theta)/d(k^2) = -integral(u^2/rho) / |y|^2. If keep, writes each sublayer's starting state
+    (u, w, log scale) and integral, and the two end states."""
     J = len(thick)
-    for p in range(len(lam)):
-        w2, L = omega2[p], lam[p]
-        root = cmath.sqrt(complex(L - w2 * sb_re, -w2 * sb_im))
-        gamma, dgamma = root.real, (0.5 / root).real
-        total, angles, rate = 0.0, 0.0, 0.0
-        for down in (True, False):
-            if down:
-                u, w, acc, lo, hi, step, g1, g2 = 0.0, 1.0, 0.0, 0, match, 1, 0, 1
-            else:
-                u, w, acc, lo, hi, step, g1, g2 = 1.0, gamma / rho_b, dgamma / rho_b, J - 1, match - 1, -1, 1, 0
-            logscale = 0.0
-            for j in range(lo, hi, step):
-                u1, w1, nz, integral = _step(u, w, thick[j], rho[j], w2 * slow_g[j, g1] - L, w2 * slow_g[j, g2] - L)
-                if keep:
-                    starts[p, j, 0], starts[p, j, 1], starts[p, j, 2] = u, w, logscale
-                    integrals[p, j] = integral
-                total += nz
-                n2 = u1 * u1 + w1 * w1
-                n = math.sqrt(n2)
-                acc = (acc + integral / rho[j]) / n2  # int u^2/rho, at the running scale
-                u, w, logscale = u1 / n, w1 / n, logscale + math.log(n)
-            angles += _angle(u, w)
-            rate += acc / (u * u + w * w)
+    root = cmath.sqrt(complex(L - w2 * sb_re, -w2 * sb_im))
+    gamma, dgamma = root.real, (0.5 / root).real
+    total, angles, rate = 0.0, 0.0, 0.0
+    for down in (True, False):
+        if down:
+            u, w, acc, lo, hi, step, g1, g3 = 0.0, 1.0, 0.0, 0, match, 1, 0, 2
+        else:  # upward the Gauss points are met in the other order
+            u, w, acc, lo, hi, step, g1, g3 = 1.0, gamma / rho_b, dgamma / rho_b, J - 1, match - 1, -1, 2, 0
+        logscale = 0.0
+        for j in range(lo, hi, step):
+            u1, w1, nz, integral = _step(u, w, thick[j], rho[j], w2 * slow_g[j, g1] - L, w2 * slow_g[j, 1] - L,
+                                         w2 * slow_g[j, g3] - L)
             if keep:
-                k0 = 0 if down else 3
-                ends[p, k0], ends[p, k0 + 1], ends[p, k0 + 2] = u, w, logscale
-        theta[p] = (total - 1.0) * math.pi + angles
-        slope[p] = -rate
+                starts[j, 0], starts[j, 1], starts[j, 2] = u, w, logscale
+                integrals[j] = integral
+            total += nz
+            acc += integral / rho[j]  # int u^2/rho, at the running scale
+            n2 = u1 * u1 + w1 * w1
+            if n2 > 1e100 or n2 < 1e-100:  # rescaled only far from overflow: a step grows by e^40 at most
+                n = math.sqrt(n2)
+                u1, w1, acc, logscale = u1 / n, w1 / n, acc / n2, logscale + math.log(n)
+            u, w = u1, w1
+        angles += _angle(u, w)
+        rate += acc / (u * u + w * w)
+        if keep:
+            k0 = 0 if down else 3
+            ends[k0], ends[k0 + 1], ends[k0 + 2] = u, w, logscale
+    return (total - 1.0) * math.pi + angles, -rate
 
 
-@dataclass
-class _Shooting:
-    theta: np.ndarray  # Theta(k^2): root m * pi for mode m
-    slope: np.ndarray  # dTheta/d(k^2) (m^2), negative
-    starts: np.ndarray  # (..., J, 3): (u, w, log scale) where each sublayer's integration starts
-    integrals: np.ndarray  # (..., J): integral of u^2 dz at that start's scale
-    ends: np.ndarray  # (..., 6): (u, v, log scale) down and (u, -v, log scale) up, at the match
+@njit(cache=True)
+def _theta_kernel(omega2, lam, slow_g, thick, rho, match, rho_b, sb_re, sb_im, theta):
+    """Theta at every (omega2, lam) pair (the count's shooting at the cutoff)."""
+    dummy3, dummy1, dummy6 = np.empty((1, 3)), np.empty(1), np.empty(6)
+    for p in range(len(lam)):
+        theta[p] = _shoot_pair(omega2[p], lam[p], slow_g, thick, rho, match, rho_b, sb_re, sb_im,
+                               False, dummy3, dummy1, dummy6)[0]
 
 
-def _shoot(sub: Sublayers, omega2, lam, rho_b, slow2_b, keep=False) -> _Shooting:
-    """Theta and its slope at every k^2 = lam (omega2 broadcasts against lam)."""
-    omega2, lam = np.broadcast_arrays(np.asarray(omega2, float), np.asarray(lam, float))
-    shape, P, J = lam.shape, lam.size, len(sub.top_m)
-    theta, slope = np.empty(P), np.empty(P)
-    starts = np.empty((P, J, 3) if keep else (1, 1, 3))
-    integrals = np.empty((P, J) if keep else (1, 1))
-    ends = np.empty((P, 6) if keep else (1, 6))
-    _shoot_kernel(omega2.ravel(), lam.ravel(), sub.slowness2_gauss, sub.thickness_m, sub.density_g_cm3,
-                  sub.match, rho_b, slow2_b.real, slow2_b.imag, keep, theta, slope, starts, integrals, ends)
-    if not keep:
-        return _Shooting(theta.reshape(shape), slope.reshape(shape), starts, integrals, ends)
-    return _Shooting(theta.reshape(shape), slope.reshape(shape), starts.reshape(shape + (J, 3)),
-                     integrals.reshape(shape + (J,)), ends.reshape(shape + (6,)))
+@njit(cache=True, error_model="numpy")
+def _roots_kernel(omega, lam_top, span, count, scan_points, slow_g, thick, rho, match, rho_b, sb_re, sb_im,
+                  rtol, x, starts, integrals, ends):
+    """x = sqrt(lam_top - k^2) of every mode m < count[i] at every frequency i, the root of
+    Theta(x) = m pi, polished by Newton on the bracket [root of mode m - 1, span] (Theta increases in
+    x, so the bracket holds exactly one root, and a step leaving it is replaced by bisection).
+
+    Roots are tracked across frequency: the first frequency's start from a scan of `scan_points`
+    cells (regula falsi in the root's cell), a later frequency's from the previous two frequencies'
+    roots of the same mode extrapolated in omega, and a mode that appears there from the middle of its
+    bracket. The count comes from Theta at the cutoff, so a start can move the work, never the modes.
+    The root is the last point shot, whose step was below rtol * span: its sublayer states, kept in
+    starts, integrals and ends, give the shapes from the very integration that found the root."""
+    dummy3, dummy1, dummy6 = np.empty((1, 3)), np.empty(1), np.empty(6)
+    scan_x, scan_t = np.empty(scan_points), np.empty(scan_points)
+    for i in range(len(omega)):
+        s, n = span[i], count[i]
+        if n == 0:
+            continue
+        w2, top, tol = omega[i] * omega[i], lam_top[i], rtol * span[i]
+        if i == 0:
+            for c in range(scan_points):
+                scan_x[c] = s * c / (scan_points - 1)
+                scan_t[c] = _shoot_pair(w2, top - scan_x[c] ** 2, slow_g, thick, rho, match, rho_b, sb_re, sb_im,
+                                        False, dummy3, dummy1, dummy6)[0]
+        lo_m = 0.0
+        for m in range(n):
+            target, lo, hi = m * math.pi, lo_m, s
+            if i == 0:
+                c = 0
+                while c < scan_points - 2 and scan_t[c + 1] <= target:
+                    c += 1
+                t_lo, t_hi = scan_t[c] - target, scan_t[c + 1] - target
+                xv = (scan_x[c] * t_hi - scan_x[c + 1] * t_lo) / (t_hi - t_lo)
+            elif i >= 2 and m < count[i - 1] and m < count[i - 2]:
+                xv = x[i - 1, m] + (x[i - 1, m] - x[i - 2, m]) * (omega[i] - omega[i - 1]) / (omega[i - 1] - omega[i - 2])
+            elif m < count[i - 1]:
+                xv = x[i - 1, m] * omega[i] / omega[i - 1]
+            else:
+                xv = 0.5 * (lo + hi)
+            if not (lo <= xv <= hi):
+                xv = 0.5 * (lo + hi)
+            for _ in range(50):
+                t, dt = _shoot_pair(w2, top - xv * xv, slow_g, thick, rho, match, rho_b, sb_re, sb_im,
+                                    True, starts[i, m], integrals[i, m], ends[i, m])
+                f, df = t - target, -2.0 * xv * dt
+                if f <= 0:
+                    lo = xv
+                else:
+                    hi = xv
+                step = f / df
+                if abs(step) <= tol or hi - lo <= tol:
+                    break
+                new = xv - step
+                xv = new if lo <= new <= hi else 0.5 * (lo + hi)
+            x[i, m] = xv
+            lo_m = xv
 
 
 @dataclass(frozen=True)
@@ -273,44 +354,21 @@ class Modes:
         z = np.atleast_1d(np.asarray(depths_m, float))
         sub = self._sub
         omega2 = (2 * np.pi * self.freqs_hz)[:, None, None] ** 2
-        lam = self._lam[:, :, None]
         j = np.clip(np.searchsorted(sub.top_m, z, side="right") - 1, 0, len(sub.top_m) - 1)
         down = j < sub.match
         origin = np.where(down, sub.top_m[j], sub.top_m[j] + sub.thickness_m[j])
         dz = np.clip(np.where(down, z - origin, origin - z), 0.0, sub.thickness_m[j])
         zg = origin[:, None] + np.where(down, 1.0, -1.0)[:, None] * dz[:, None] * _GAUSS
         s2 = sub.slowness2(zg.ravel()).reshape(zg.shape)
-        u0, w0, amp = (a[..., j] for a in self._starts)
-        u = _partial_u(u0, w0, dz, sub.density_g_cm3[j], omega2 * s2[:, 0] - lam, omega2 * s2[:, 1] - lam)
-        phi = u * amp
         slow2_b = complex_slowness2(self.env.basement_speed_m_s, self.env.basement_attenuation_db_wl)
-        gamma = basement_decay(self._lam, omega2[:, :, 0], slow2_b)[:, :, None]
-        below = z > sub.bottom_m
-        tail = (self._tail_sign * np.exp(self._tail))[:, :, None] * np.exp(-gamma * np.where(below, z - sub.bottom_m, 0.0))
-        phi = np.where(below, tail, phi)
-        return np.where(self.valid[:, :, None], phi, 0.0)
-
-
-def _newton(f, x, lo, hi, tol, max_iter=50):
-    """Vectorized Newton for increasing f on brackets [lo, hi] with f(lo) <= 0 <= f(hi).
-
-    f(x, active) returns (value, slope) for the active entries. A step that leaves the bracket
-    is replaced by bisection, so the iteration cannot escape to a neighbouring mode."""
-    active = np.arange(len(x))
-    for _ in range(max_iter):
-        xa, la, ha = x[active], lo[active], hi[active]
-        fx, dfx = f(xa, active)
-        left = fx <= 0
-        la, ha = np.where(left, xa, la), np.where(left, ha, xa)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = fx / dfx
-        new = xa - step
-        new = np.where((new >= la) & (new <= ha), new, 0.5 * (la + ha))
-        x[active], lo[active], hi[active] = new, la, ha
-        active = active[~((np.abs(step) <= tol[active]) | (ha - la <= tol[active]))]
-        if len(active) == 0:
-            break
-    return x
+        gamma = basement_decay(self._lam, omega2[:, :, 0], slow2_b)
+        tail = np.stack([self._tail_sign * np.exp(self._tail), gamma], -1)
+        below = np.where(z > sub.bottom_m, z - sub.bottom_m, 0.0)
+        u0, w0, amp = self._starts
+        out = np.empty(self.k.shape + z.shape)
+        _shapes_kernel(self.count, omega2[:, 0, 0], self._lam, u0, w0, amp, j, dz, sub.density_g_cm3, s2, below,
+                       tail, out)
+        return out
 
 
 def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
@@ -324,43 +382,33 @@ def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
     lam_cut = CUTOFF_MARGIN * omega2 / env.basement_speed_m_s**2  # KRAKEN: cHigh = basement speed
     span = np.sqrt(np.maximum(lam_top - lam_cut, 0.0))  # x = sqrt(lam_top - lam) in [0, span]
 
-    def theta(x, w2, top):  # increasing in x, with its slope
-        sh = _shoot(sub, w2, top - x * x, rho_b, slow2_b)
-        return sh.theta, -2 * x * sh.slope
-
-    xs = span[:, None] * np.linspace(0.0, 1.0, scan_points)[None, :]  # (F, K)
-    th, _ = theta(xs, omega2[:, None], lam_top[:, None])
-    count = np.where(span > 0, np.ceil(th[:, -1] / np.pi), 0).astype(int).clip(min=0)
+    th = np.empty(len(freqs_hz))  # Theta at the cutoff: the count
+    _theta_kernel(omega2, lam_top - span**2, sub.slowness2_gauss, sub.thickness_m, sub.density_g_cm3, sub.match,
+                  rho_b, slow2_b.real, slow2_b.imag, th)
+    count = np.where(span > 0, np.ceil(th / np.pi), 0).astype(int).clip(min=0)
     M = int(count.max(initial=0))
-    fi, m = np.nonzero(np.arange(M)[None, :] < count[:, None])
-    target = m * np.pi
-    # bracket each (frequency, mode) root inside its scan cell
-    cell = np.clip((th[fi] <= target[:, None]).sum(1) - 1, 0, scan_points - 2)
-    lo, hi = xs[fi, cell], xs[fi, cell + 1]
-    t_lo, t_hi = th[fi, cell] - target, th[fi, cell + 1] - target
-    x0 = (lo * t_hi - hi * t_lo) / (t_hi - t_lo)  # regula falsi start inside the cell
+    F, J = len(freqs_hz), len(sub.top_m)
+    x = np.zeros((F, M))
+    # padding (m >= count) keeps a benign state: unit ends and integrals, masked out below
+    starts, integrals = np.tile([1.0, 0.0, 0.0], (F, M, J, 1)), np.ones((F, M, J))
+    ends = np.tile([1.0, 0.0, 0.0, 1.0, 0.0, 0.0], (F, M, 1))
+    _roots_kernel(2 * np.pi * freqs_hz, lam_top, span, count, scan_points, sub.slowness2_gauss, sub.thickness_m,
+                  sub.density_g_cm3, sub.match, rho_b, slow2_b.real, slow2_b.imag, NEWTON_RTOL, x,
+                  starts, integrals, ends)
+    lam = lam_top[:, None] - x * x
 
-    def residual(x, i):
-        t, dt = theta(x, omega2[fi[i]], lam_top[fi[i]])
-        return t - target[i], dt
-
-    x = _newton(residual, x0, lo, hi, tol=NEWTON_RTOL * span[fi])
-    lam = np.zeros((len(freqs_hz), M))
-    lam[fi, m] = lam_top[fi] - x * x
-
-    # shapes, normalization and the attenuation perturbation at the lossless roots
+    # normalization and the attenuation perturbation at the lossless roots, from the roots' own shootings
     w2 = omega2[:, None]
     valid = np.arange(M)[None, :] < count[:, None]
     lam = np.where(valid, lam, lam_top[:, None])  # padding: any value above the cutoff
-    sh = _shoot(sub, w2, lam, rho_b, slow2_b, keep=True)
-    ud, vd, ld, uu, wu, lu = np.moveaxis(sh.ends, -1, 0)
+    ud, vd, ld, uu, wu, lu = np.moveaxis(ends, -1, 0)
     c = (ud * uu - vd * wu) / (uu**2 + wu**2)  # scale of the upward solution onto the downward one
     up_log = ld - lu + np.log(np.abs(c))
     below = np.arange(len(sub.top_m)) >= sub.match  # sublayers of the upward sweep
     sign = np.where(below, np.sign(c)[..., None], 1.0)
-    logs = sh.starts[..., 2] + np.where(below, up_log[..., None], 0.0)
+    logs = starts[..., 2] + np.where(below, up_log[..., None], 0.0)
     ref = np.maximum(logs.max(-1), up_log)
-    integ = sh.integrals * np.exp(2 * (logs - ref[..., None]))  # int u^2 dz, common scale
+    integ = integrals * np.exp(2 * (logs - ref[..., None]))  # int u^2 dz, common scale
     u2_b = np.exp(2 * (up_log - ref)) / rho_b  # u^2/rho at the basement top, common scale
     # KRAKEN's basement terms, with gt = sqrt(k^2 - omega^2/c~_b^2) complex: the norm takes the
     # slope of the halfspace condition, d Re(gt)/d(k^2) = Re(1/(2 gt)) (the exponential tail's
@@ -371,6 +419,6 @@ def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
     dlam = (w2 * (integ / rho * sub.slowness2_mid.imag).sum(-1) - u2_b * gt.imag) / norm2
     k = np.where(valid, np.sqrt(lam + 1j * dlam), 0)
     lognorm = ref + 0.5 * np.log(norm2)
-    u0, w0 = sh.starts[..., 0], sh.starts[..., 1]
+    u0, w0 = starts[..., 0], starts[..., 1]
     amp = sign * np.exp(logs - lognorm[..., None])
     return Modes(env, freqs_hz, k, count, sub, lam, (u0, w0, amp), up_log - lognorm, np.sign(c))
