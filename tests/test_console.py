@@ -81,3 +81,19 @@ def test_the_progress_rate_is_the_recent_pace_not_the_average_since_the_start(mo
     # start would say 7.5 and an ETA 2.7 times too long
     assert run(300, 20) == pytest.approx(20)
     assert (count - 100) / clock[0] == pytest.approx(7.5)
+
+
+def test_generation_progress_goes_to_stderr_as_it_is_at_the_call(monkeypatch):
+    """Progress and the output lock print to sys.stderr looked up when they are made, not the stream
+    of the moment their module was imported: a module first imported under a redirected stderr (a
+    test's capture, a notebook cell's) printed later into that stream, closed by then."""
+    import io
+
+    from datagen.generation.generate import Progress
+    from datagen.generation.output_lock import OutputLock
+    err = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", err)
+    p = Progress(1, 4)
+    p.update({"rows": [0], "envs": 4, "reused": False})
+    assert "generate: shards 1/1, environments 4/4" in err.getvalue()
+    assert OutputLock("/nonexistent-store-for-the-test").out is err

@@ -117,8 +117,9 @@ def run_task(job_input, store: Store, job: str, task: Task) -> dict:
 class Progress:
     """Shards and environments done, rate and ETA, on one line at most every `every_s` seconds."""
 
-    def __init__(self, shards: int, envs: int, out=sys.stderr, every_s: float = 2.0):
-        self.total_shards, self.total_envs, self.out = shards, envs, out
+    def __init__(self, shards: int, envs: int, out=None, every_s: float = 2.0):
+        # sys.stderr looked up now, not bound at import (a redirected stream there may be closed since)
+        self.total_shards, self.total_envs, self.out = shards, envs, sys.stderr if out is None else out
         self.shards = self.envs = self.reused = self.new_envs = 0
         self.throttle = Throttle(every_s)
         self.throttle.due()  # the first line after the first task, not at the start
@@ -176,9 +177,9 @@ def make_tasks(plan, sets, journal: dict) -> list[Task]:
 
 
 def generate(config, root, *, address: str | None = None, concurrency: int | None = None, with_eval: bool = True,
-             out=sys.stderr, on_result=None) -> dict:
+             out=None, on_result=None) -> dict:
     """Generate (or complete) the dataset of `config` in `root` (a Store, or a path or URL); returns a
-    summary.
+    summary. Progress goes to `out` (default: sys.stderr as it is at the call).
 
     Everything that can be refused is refused before any work: the config, --concurrency, --address,
     the output (a URL of an unknown scheme, a bucket that is not there, a store this process cannot
@@ -191,6 +192,7 @@ def generate(config, root, *, address: str | None = None, concurrency: int | Non
     if concurrency is not None and (isinstance(concurrency, bool) or not isinstance(concurrency, int) or concurrency < 1):
         raise ConfigError("--concurrency", concurrency, "an integer >= 1")
     check_address(address)
+    out = sys.stderr if out is None else out
     store = Store.at(root, "--out")
     created = False
     if not store.remote:

@@ -48,10 +48,10 @@ class OutputLock:
     """`with OutputLock(store) as lock:` holds the output for the block; lock.job is the job id. An
     object store's lock needs this process to have joined (or started) Ray."""
 
-    def __init__(self, store, out=sys.stderr):
+    def __init__(self, store, out=None):
         self.store = Store.at(store)
         self.job = uuid.uuid4().hex[:12]
-        self.out = out
+        self.out = sys.stderr if out is None else out  # looked up now: a stream bound at import may be closed
         self.mine = {"job": self.job, "host": socket.gethostname(), "pid": os.getpid(), "started": time.time()}
         self._stop = threading.Event()
         self._beat = None
