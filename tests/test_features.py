@@ -98,6 +98,13 @@ def test_non_finite_input_is_not_hidden(q):
     with np.errstate(invalid="ignore"):  # inf / inf
         f = features(x)
     assert np.isnan(f[0]).all() and np.isnan(f[1, 50])
+    # inf at the first frequency, where a row's scan starts: NaN there, the rest of its segment 0,
+    # the other segments untouched (piecewise takes no minimum that could spread it)
+    y = np.abs(q[:1]).copy()
+    y[0, 0] = np.inf
+    with np.errstate(invalid="ignore"):
+        p = piecewise(y)
+    assert np.isnan(p[0, 0]) and (p[0, 1:20] == 0).all() and np.array_equal(p[0, 20:], piecewise(np.abs(q[:1]))[0, 20:])
 
 
 @pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])
