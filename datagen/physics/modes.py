@@ -15,7 +15,7 @@ speed; Theta(k^2), the sum of their angles there minus pi, is continuous and str
 and mode m (m = 0, 1, ...) is its root Theta = m*pi. The mode count is read from Theta at the
 cutoff, so no mode can be missed or doubled. The whole band is solved in one compiled pass: each
 root is polished by a safeguarded Newton iteration (slope from the Pruefer identity) on the bracket
-that the previous mode's root opens, started from the same mode's roots at the previous two
+that the previous mode's root opens, started from the same mode's roots at the previous three
 frequencies, so a root costs about two shootings.
 
 Conventions (KRAKEN's): time dependence such that the field goes as exp(-i k r), so Im k < 0;
@@ -72,19 +72,20 @@ class Sublayers:
 
     @classmethod
     def of(cls, env: Environment, fmax_hz: float) -> "Sublayers":
-        cmin = env.min_speed_m_s()
+        layers = env.layers()
+        cmin = min(float(lay.speed_m_s.min()) for lay in layers)
         tops, hs, rhos, s2g, s2m = [], [], [], [], []
-        for lay in env.layers():
-            for (z0, z1), (c0, c1) in zip(zip(lay.depth_m[:-1], lay.depth_m[1:]),
-                                          zip(lay.speed_m_s[:-1], lay.speed_m_s[1:])):
+        for lay in layers:
+            z, c = lay.depth_m.tolist(), lay.speed_m_s.tolist()
+            for z0, z1, c0, c1 in zip(z[:-1], z[1:], c[:-1], c[1:]):
                 h = z1 - z0
                 if h <= 0:
                     continue
                 n = 1
                 if c0 != c1:
-                    n = int(np.ceil(h * MAGNUS_PER_WAVELENGTH * fmax_hz / min(c0, c1)))
-                growth = h * 2 * np.pi * fmax_hz * np.sqrt(max(0.0, 1 / cmin**2 - 1 / max(c0, c1) ** 2))
-                n = max(n, int(np.ceil(growth / MAX_GROWTH_PER_SUBLAYER)))
+                    n = math.ceil(h * MAGNUS_PER_WAVELENGTH * fmax_hz / min(c0, c1))
+                growth = h * 2 * math.pi * fmax_hz * math.sqrt(max(0.0, 1 / cmin**2 - 1 / max(c0, c1) ** 2))
+                n = max(n, math.ceil(growth / MAX_GROWTH_PER_SUBLAYER))
                 edges = z0 + h * np.arange(n + 1) / n  # a segment's n sublayers at once
                 a, b = edges[:-1], edges[1:]
                 zg = a[:, None] + (b - a)[:, None] * _GAUSS
@@ -93,7 +94,7 @@ class Sublayers:
                 rhos.append(np.full(n, lay.density_g_cm3))
                 s2g.append(complex_slowness2(c0 + (c1 - c0) * (zg - z0) / h, lay.attenuation_db_wl).real)
                 s2m.append(complex_slowness2(c0 + (c1 - c0) * (0.5 * (a + b) - z0) / h, lay.attenuation_db_wl))
-        nodes = tuple((lay.depth_m, lay.speed_m_s, lay.attenuation_db_wl) for lay in env.layers())
+        nodes = tuple((lay.depth_m, lay.speed_m_s, lay.attenuation_db_wl) for lay in layers)
         tops, hs, rhos, s2g, s2m = (np.concatenate(v) for v in (tops, hs, rhos, s2g, s2m))
         bounds = np.append(tops, tops[-1] + hs[-1])
         slow = np.concatenate([complex_slowness2(c, a).real for _, c, a in nodes])
@@ -136,16 +137,17 @@ def _propagator(h, rho, q1, q2, q3):
     Returns (a, b, c, sigma = a^2 + b c, r = sqrt|sigma|, C, S)."""
     # alpha1 = h A(q2), alpha2 = sqrt(15) h / 3 (A3 - A1), alpha3 = 10 h / 3 (A3 - 2 A2 + A1); the last
     # two have only a lower-left entry, so every commutator is a few products of these scalars
-    B, c1 = h * rho, -h * q2 / rho
-    c2 = -_SQRT15_3 * h * (q3 - q1) / rho
-    c3 = -(10.0 / 3.0) * h * (q3 - 2.0 * q2 + q1) / rho
+    B, hr = h * rho, h / rho  # one division: the constants' are multiplications by reciprocals
+    c1 = -hr * q2
+    c2 = -_SQRT15_3 * hr * (q3 - q1)
+    c3 = -(10.0 / 3.0) * hr * (q3 - 2.0 * q2 + q1)
     # X = -20 alpha1 - alpha3 + [alpha1, alpha2], Y = alpha2 - [alpha1, 2 alpha3 + [alpha1, alpha2]] / 60
     ax, bx, cx = B * c2, -20.0 * B, -20.0 * c1 - c3
-    ay, by, cy = -B * c3 / 30.0, B * B * c2 / 30.0, c2 - c1 * B * c2 / 30.0
+    ay, by, cy = -B * c3 * (1.0 / 30.0), B * B * c2 * (1.0 / 30.0), c2 - c1 * B * c2 * (1.0 / 30.0)
     # Omega = alpha1 + alpha3 / 12 + [X, Y] / 240
-    a = (bx * cy - by * cx) / 240.0
-    b = B + (ax * by - ay * bx) / 120.0
-    c = c1 + c3 / 12.0 + (cx * ay - cy * ax) / 120.0
+    a = (bx * cy - by * cx) * (1.0 / 240.0)
+    b = B + (ax * by - ay * bx) * (1.0 / 120.0)
+    c = c1 + c3 * (1.0 / 12.0) + (cx * ay - cy * ax) * (1.0 / 120.0)
     sigma = a * a + b * c  # eigenvalue^2 of Omega: > 0 evanescent, < 0 oscillatory
     r = math.sqrt(abs(sigma))
     if sigma < 0.0:
@@ -168,9 +170,10 @@ def _step(u0, v0, h, rho, q1, q2, q3):
     u1 = C * u0 + S * beta
     v1 = C * v0 + S * (c * u0 - a * v0)
     # zeros: oscillatory u = R sin(r t + phi0) has floor((phi0 + r) / pi) of them, which is its sign
-    # change when r < pi (0 or 1 zero: the Magnus sublayers); evanescent u has at most one, likewise
+    # change when r < pi (0 or 1 zero: the Magnus sublayers), and phi0 = 0 where u0 = 0 (a sweep's
+    # start at the surface); evanescent u has at most one, at a sign change
     if sigma < 0.0 and r >= math.pi:
-        zeros = math.floor((_angle(u0 * r, beta) + r) / math.pi)
+        zeros = math.floor(((_angle(u0 * r, beta) if u0 != 0.0 else 0.0) + r) / math.pi)
     else:
         zeros = 1.0 if u0 * u1 < 0.0 else 0.0
     # integral of u(t)^2, t in [0, 1]: u0^2 int C^2 + beta^2 int S^2 + 2 u0 beta int C S, with
@@ -194,11 +197,16 @@ def _angle(u, v):
 
 
 @njit(cache=True)
-def _shapes_kernel(count, omega2, lam, u0, w0, amp, j_of, dz, rho, s2, below, tail, out):
+def _shapes_kernel(count, omega2, lam, u0, w0, amp, j_of, dz, rho, s2, chain, below, tail, out):
     """out[f, m, z] = phi_m(z) at frequency f: u after the partial step dz from the start of the
     sublayer j_of[z] (Gauss-point slownesses s2[z] of that partial step), times the start's
     amplitude; below the sediment (below[z] > 0) the basement tail times exp(-gamma below[z])
-    (tail = (amplitude, gamma) per mode). Padding (m >= count[f]) is 0."""
+    (tail = (amplitude, gamma) per mode). Padding (m >= count[f]) is 0.
+
+    Where the speed is constant (s2[z] equal at its Gauss points) and the mode oscillates, u =
+    u0 cos(kappa dz) + rho w0 sin(kappa dz) / kappa, the step's own exact form; at a depth chained
+    to the previous one (chain[z]: the same constant sublayer) its (cos, sin) follow from the
+    previous depth's by angle addition, one sine and cosine per spacing instead of per depth."""
     F, M, Z = out.shape
     for f in range(F):
         for m in range(M):
@@ -206,12 +214,27 @@ def _shapes_kernel(count, omega2, lam, u0, w0, amp, j_of, dz, rho, s2, below, ta
                 out[f, m, :] = 0.0
                 continue
             L = lam[f, m]
+            have, kappa, co, si, d_prev, cd, sd = False, 0.0, 1.0, 0.0, -1.0, 1.0, 0.0
             for z in range(Z):
                 if below[z] > 0.0:
                     out[f, m, z] = tail[f, m, 0] * math.exp(-tail[f, m, 1] * below[z])
+                    have = False
                     continue
                 j = j_of[z]
-                a, b, c, sigma, r, C, S = _propagator(dz[z], rho[j], omega2[f] * s2[z, 0] - L, omega2[f] * s2[z, 1] - L,
+                q1 = omega2[f] * s2[z, 0] - L
+                if s2[z, 0] == s2[z, 1] == s2[z, 2] and q1 > 0.0:
+                    if chain[z] and have:
+                        d = dz[z] - dz[z - 1]
+                        if d != d_prev:
+                            cd, sd, d_prev = math.cos(kappa * d), math.sin(kappa * d), d
+                        co, si = co * cd - si * sd, si * cd + co * sd
+                    else:
+                        kappa = math.sqrt(q1)
+                        co, si, have, d_prev = math.cos(kappa * dz[z]), math.sin(kappa * dz[z]), True, -1.0
+                    out[f, m, z] = amp[f, m, j] * (co * u0[f, m, j] + rho[j] * w0[f, m, j] * si / kappa)
+                    continue
+                have = False
+                a, b, c, sigma, r, C, S = _propagator(dz[z], rho[j], q1, omega2[f] * s2[z, 1] - L,
                                                       omega2[f] * s2[z, 2] - L)
                 out[f, m, z] = amp[f, m, j] * (C * u0[f, m, j] + S * (a * u0[f, m, j] + b * w0[f, m, j]))
 
@@ -273,9 +296,10 @@ def _roots_kernel(omega, lam_top, span, count, scan_points, slow_g, thick, rho, 
     x, so the bracket holds exactly one root, and a step leaving it is replaced by bisection).
 
     Roots are tracked across frequency: the first frequency's start from a scan of `scan_points`
-    cells (regula falsi in the root's cell), a later frequency's from the previous two frequencies'
-    roots of the same mode extrapolated in omega, and a mode that appears there from the middle of its
-    bracket. The count comes from Theta at the cutoff, so a start can move the work, never the modes.
+    cells (regula falsi in the root's cell), a later frequency's from the same mode's roots at up to
+    three previous frequencies extrapolated in omega (a quadratic: its error, about 1e-9 of the span
+    at 1 Hz steps, leaves one Newton step and the shooting that confirms it), and a mode that appears
+    there from the middle of its bracket. The count comes from Theta at the cutoff, so a start can move the work, never the modes.
     The root is the last point shot, whose step was below rtol * span: its sublayer states, kept in
     starts, integrals and ends, give the shapes from the very integration that found the root."""
     dummy3, dummy1, dummy6 = np.empty((1, 3)), np.empty(1), np.empty(6)
@@ -299,7 +323,12 @@ def _roots_kernel(omega, lam_top, span, count, scan_points, slow_g, thick, rho, 
                     c += 1
                 t_lo, t_hi = scan_t[c] - target, scan_t[c + 1] - target
                 xv = (scan_x[c] * t_hi - scan_x[c + 1] * t_lo) / (t_hi - t_lo)
-            elif i >= 2 and m < count[i - 1] and m < count[i - 2]:
+            elif i >= 3 and m < min(count[i - 1], count[i - 2], count[i - 3]):  # the quadratic through the mode's last three roots
+                o, o1, o2, o3 = omega[i], omega[i - 1], omega[i - 2], omega[i - 3]
+                xv = (x[i - 1, m] * (o - o2) * (o - o3) / ((o1 - o2) * (o1 - o3))
+                      + x[i - 2, m] * (o - o1) * (o - o3) / ((o2 - o1) * (o2 - o3))
+                      + x[i - 3, m] * (o - o1) * (o - o2) / ((o3 - o1) * (o3 - o2)))
+            elif i >= 2 and m < min(count[i - 1], count[i - 2]):
                 xv = x[i - 1, m] + (x[i - 1, m] - x[i - 2, m]) * (omega[i] - omega[i - 1]) / (omega[i - 1] - omega[i - 2])
             elif m < count[i - 1]:
                 xv = x[i - 1, m] * omega[i] / omega[i - 1]
@@ -322,6 +351,45 @@ def _roots_kernel(omega, lam_top, span, count, scan_points, slow_g, thick, rho, 
                 xv = new if lo <= new <= hi else 0.5 * (lo + hi)
             x[i, m] = xv
             lo_m = xv
+
+
+@njit(cache=True)
+def _normalize_kernel(count, omega2, lam, starts, integrals, ends, match, rho, slow_mid_im, rho_b, sb_re, sb_im,
+                      k, amp, tail):
+    """Each mode's normalization and attenuation from its root's shooting (`_roots_kernel`'s states):
+    the upward solution scaled onto the downward one at the matching boundary, integral(phi^2/rho)
+    = 1 including the basement tail, and first-order attenuation. Writes k (complex, Im k < 0), the
+    amplitude of each sublayer's starting state, and (log amplitude, sign) of u at the basement top.
+
+    KRAKEN's basement terms, with gt = sqrt(k^2 - omega^2/c~_b^2) complex: the norm takes the slope
+    of the halfspace condition, d Re(gt)/d(k^2) = Re(1/(2 gt)) (the exponential tail's integral
+    when lossless), and the perturbation takes the condition's imaginary part."""
+    F, M, J = integrals.shape
+    logs = np.empty(J)
+    for f in range(F):
+        w2 = omega2[f]
+        for m in range(count[f]):
+            ud, vd, ld, uu, wu, lu = ends[f, m]
+            c = (ud * uu - vd * wu) / (uu * uu + wu * wu)  # scale of the upward solution onto the downward one
+            up_log = ld - lu + math.log(abs(c))
+            sign = 1.0 if c > 0 else (-1.0 if c < 0 else 0.0)
+            ref = up_log
+            for j in range(J):
+                logs[j] = starts[f, m, j, 2] + (up_log if j >= match else 0.0)
+                ref = max(ref, logs[j])
+            u2_b = math.exp(2 * (up_log - ref)) / rho_b  # u^2/rho at the basement top, common scale
+            norm, loss = 0.0, 0.0
+            for j in range(J):
+                integ = integrals[f, m, j] * math.exp(2 * (logs[j] - ref)) / rho[j]  # int u^2/rho dz, common scale
+                norm += integ
+                loss += integ * slow_mid_im[j]
+            gt = cmath.sqrt(complex(lam[f, m] - w2 * sb_re, -w2 * sb_im))
+            norm2 = norm + u2_b * (0.5 / gt).real
+            k[f, m] = cmath.sqrt(complex(lam[f, m], (w2 * loss - u2_b * gt.imag) / norm2))
+            lognorm = ref + 0.5 * math.log(norm2)
+            for j in range(J):
+                amp[f, m, j] = (sign if j >= match else 1.0) * math.exp(logs[j] - lognorm)
+            tail[f, m, 0], tail[f, m, 1] = up_log - lognorm, sign
 
 
 @dataclass(frozen=True)
@@ -364,10 +432,12 @@ class Modes:
         gamma = basement_decay(self._lam, omega2[:, :, 0], slow2_b)
         tail = np.stack([self._tail_sign * np.exp(self._tail), gamma], -1)
         below = np.where(z > sub.bottom_m, z - sub.bottom_m, 0.0)
+        constant = (s2[:, 0] == s2[:, 1]) & (s2[:, 1] == s2[:, 2]) & (below == 0)
+        chain = np.r_[False, constant[1:] & constant[:-1] & (j[1:] == j[:-1])]
         u0, w0, amp = self._starts
         out = np.empty(self.k.shape + z.shape)
-        _shapes_kernel(self.count, omega2[:, 0, 0], self._lam, u0, w0, amp, j, dz, sub.density_g_cm3, s2, below,
-                       tail, out)
+        _shapes_kernel(self.count, omega2[:, 0, 0], self._lam, u0, w0, amp, j, dz, sub.density_g_cm3, s2, chain,
+                       below, tail, out)
         return out
 
 
@@ -388,37 +458,12 @@ def solve(env: Environment, freqs_hz, scan_points: int = 24) -> Modes:
     count = np.where(span > 0, np.ceil(th / np.pi), 0).astype(int).clip(min=0)
     M = int(count.max(initial=0))
     F, J = len(freqs_hz), len(sub.top_m)
-    x = np.zeros((F, M))
-    # padding (m >= count) keeps a benign state: unit ends and integrals, masked out below
-    starts, integrals = np.tile([1.0, 0.0, 0.0], (F, M, J, 1)), np.ones((F, M, J))
-    ends = np.tile([1.0, 0.0, 0.0, 1.0, 0.0, 0.0], (F, M, 1))
+    x, starts, integrals, ends = np.zeros((F, M)), np.zeros((F, M, J, 3)), np.zeros((F, M, J)), np.zeros((F, M, 6))
     _roots_kernel(2 * np.pi * freqs_hz, lam_top, span, count, scan_points, sub.slowness2_gauss, sub.thickness_m,
                   sub.density_g_cm3, sub.match, rho_b, slow2_b.real, slow2_b.imag, NEWTON_RTOL, x,
                   starts, integrals, ends)
-    lam = lam_top[:, None] - x * x
-
-    # normalization and the attenuation perturbation at the lossless roots, from the roots' own shootings
-    w2 = omega2[:, None]
-    valid = np.arange(M)[None, :] < count[:, None]
-    lam = np.where(valid, lam, lam_top[:, None])  # padding: any value above the cutoff
-    ud, vd, ld, uu, wu, lu = np.moveaxis(ends, -1, 0)
-    c = (ud * uu - vd * wu) / (uu**2 + wu**2)  # scale of the upward solution onto the downward one
-    up_log = ld - lu + np.log(np.abs(c))
-    below = np.arange(len(sub.top_m)) >= sub.match  # sublayers of the upward sweep
-    sign = np.where(below, np.sign(c)[..., None], 1.0)
-    logs = starts[..., 2] + np.where(below, up_log[..., None], 0.0)
-    ref = np.maximum(logs.max(-1), up_log)
-    integ = integrals * np.exp(2 * (logs - ref[..., None]))  # int u^2 dz, common scale
-    u2_b = np.exp(2 * (up_log - ref)) / rho_b  # u^2/rho at the basement top, common scale
-    # KRAKEN's basement terms, with gt = sqrt(k^2 - omega^2/c~_b^2) complex: the norm takes the
-    # slope of the halfspace condition, d Re(gt)/d(k^2) = Re(1/(2 gt)) (the exponential tail's
-    # integral when lossless), and the perturbation takes the condition's imaginary part
-    gt = np.sqrt(lam - w2 * slow2_b + 0j)
-    rho = sub.density_g_cm3
-    norm2 = (integ / rho).sum(-1) + u2_b * np.real(0.5 / gt)
-    dlam = (w2 * (integ / rho * sub.slowness2_mid.imag).sum(-1) - u2_b * gt.imag) / norm2
-    k = np.where(valid, np.sqrt(lam + 1j * dlam), 0)
-    lognorm = ref + 0.5 * np.log(norm2)
-    u0, w0 = starts[..., 0], starts[..., 1]
-    amp = sign * np.exp(logs - lognorm[..., None])
-    return Modes(env, freqs_hz, k, count, sub, lam, (u0, w0, amp), up_log - lognorm, np.sign(c))
+    lam = np.where(np.arange(M)[None, :] < count[:, None], lam_top[:, None] - x * x, lam_top[:, None])
+    k, amp, tail = np.zeros((F, M), complex), np.zeros((F, M, J)), np.zeros((F, M, 2))
+    _normalize_kernel(count, omega2, lam, starts, integrals, ends, sub.match, sub.density_g_cm3,
+                      sub.slowness2_mid.imag, rho_b, slow2_b.real, slow2_b.imag, k, amp, tail)
+    return Modes(env, freqs_hz, k, count, sub, lam, (starts[..., 0], starts[..., 1], amp), tail[..., 0], tail[..., 1])
