@@ -132,9 +132,10 @@ def suite_metric(model: str, scores: dict) -> tuple[float, float, float]:
     return scores[key], *scores[f"{key}_ci95"]
 
 
-def read_sweep(runs) -> list[dict]:
-    """One row per trained (variant, model) of a sweep directory: width (from the variant's written
-    config), passes, the cases' metric, and the in-prior suite's where the sweep was scored on one."""
+def read_sweep(runs, variants=None) -> list[dict]:
+    """One row per trained (variant, model) of a sweep directory (of the `variants` named, if given):
+    width (from the variant's written config), passes, the cases' metric, and the in-prior suite's
+    where the sweep was scored on one."""
     from infer.paper import CASES
     from train.config import load_train_config
     path = Path(runs) / "sweep.csv"
@@ -145,7 +146,7 @@ def read_sweep(runs) -> list[dict]:
     with open(path) as f:
         table = list(csv.DictReader(f))
     for r in table:
-        if r["model"] not in METRIC:
+        if r["model"] not in METRIC or (variants is not None and r["variant"] not in variants):
             continue
         cfg = load_train_config(Path(runs) / "configs" / f"{r['variant']}.yaml")
         cases = METRIC[r["model"]][1](np.mean([float(r[c]) for c in CASES]))
@@ -265,13 +266,13 @@ def read_table(path) -> list[dict]:
              **{c: number(r[c]) for c in SCORES[:-1]}, "suite": r["suite"] or None, "per_sample": None} for r in rows]
 
 
-def read_runs(sources) -> tuple[list[dict], list[dict]]:
-    """The runs of every source (a sweep directory or a scaling.csv), each point once, and the points
-    that more than one source gave (with the same metrics, else refused)."""
+def read_runs(sources, variants=None) -> tuple[list[dict], list[dict]]:
+    """The runs of every source (a sweep directory, of its `variants` if given, or a scaling.csv), each
+    point once, and the points that more than one source gave (with the same metrics, else refused)."""
     sources = [sources] if isinstance(sources, str | Path) else list(sources)
     rows, seen, reproduced = [], {}, []
     for source in sources:
-        for r in (read_table(source) if Path(source).is_file() else read_sweep(source)):
+        for r in (read_table(source) if Path(source).is_file() else read_sweep(source, variants)):
             key = (r["model"], r["width"], r["passes"], r["seed"])
             if key not in seen:
                 seen[key] = r
@@ -485,11 +486,12 @@ def mfp_in_prior(sources, suites: dict) -> dict | None:
     return found or None
 
 
-def scaling(runs, out) -> dict:
+def scaling(runs, out, variants=None) -> dict:
     """`runs`: one source or several (sweep directories, scaling.csv files), all read before OUT is
-    written, so OUT/scaling.csv may be one of them."""
+    written, so OUT/scaling.csv may be one of them. `variants`: only these of the sweep directories
+    (one recipe's budgets of a sweep that pairs two recipes: two curves are not one fit)."""
     sources = [runs] if isinstance(runs, str | Path) else list(runs)
-    rows, reproduced = read_runs(sources)
+    rows, reproduced = read_runs(sources, variants)
     fits = {view: fit(rows, view) for view in VIEWS}
     suites = suites_of(rows)
     mfp = mfp_in_prior(sources, suites)

@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
+from datagen.common.errors import ConfigError
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -540,3 +542,23 @@ def test_paired_rows_pair_each_variant_with_the_first_on_the_same_samples():
     assert next(p for p in paired_rows(rows) if p["variant"] == "d")["difference"] == pytest.approx(100)
     rows[3]["mismatch"]["factors"]["in-prior"]["env"] = [9] * 6
     assert ("b", "ResNet50-2-2-R", "a") not in {(p["variant"], p["model"], p["against"]) for p in paired_rows(rows)}
+
+
+def test_scaling_fits_one_recipe_of_a_sweep_that_pairs_two(tmp_path):
+    """A sweep of two recipes at one width (configs/sweeps/mini-scaling-recipe.yaml) gives two points
+    per budget: together they are refused (one width's point reads two metrics), and --variants fits
+    either recipe's own law."""
+    from oceanloc.scaling import scaling
+    runs = tmp_path / "runs"
+    (runs / "configs").mkdir(parents=True)
+    rows = ["variant,model,steps,samples,seconds,case1,case2,case3,case4"]
+    for recipe, a in (("new", 10.0), ("old", 20.0)):
+        for b, passes in enumerate((1e5, 1e6, 1e7)):
+            (runs / "configs" / f"{recipe}-b{b}.yaml").write_text(f"base: {ROOT / 'configs/train/mini.yaml'}\n")
+            rows.append(f"{recipe}-b{b},ResNet50-2-2-R,1,{int(passes)},1.0" + f",{a * passes ** -0.5}" * 4)
+    (runs / "sweep.csv").write_text("\n".join(rows) + "\n")
+    with pytest.raises(ConfigError, match="reads"):
+        scaling(runs, tmp_path / "both")
+    for recipe, a in (("new", 10.0), ("old", 20.0)):
+        f = scaling(runs, tmp_path / recipe, variants=[f"{recipe}-b{b}" for b in range(3)])["fits"]["cases"]
+        assert f["ResNet50-2-2-R"]["16"]["a"] == pytest.approx(a) and f["ResNet50-2-2-R"]["16"]["runs"] == 3

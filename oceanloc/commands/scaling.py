@@ -7,12 +7,15 @@ def add_arguments(p):
     p.add_argument("--runs", required=True, nargs="+", metavar="RUNS",
                    help="sweep directories (python -m oceanloc sweep --sweep mini-scaling) and scaling.csv files "
                         "written before (docs/mini/scaling/scaling.csv), all joined in one fit")
+    p.add_argument("--variants", nargs="+", metavar="NAME",
+                   help="only these variants of the sweep directories (default: all), e.g. one recipe's budgets "
+                        "of a sweep that pairs two recipes (configs/sweeps/mini-scaling-recipe.yaml)")
     p.add_argument("--out", default="docs/mini/scaling", help="folder for scaling.csv, .json, .md, .png (default docs/mini/scaling)")
 
 
 def run(args) -> int:
     from oceanloc.scaling import MINI, VIEWS, scaling
-    result = scaling(args.runs, args.out)
+    result = scaling(args.runs, args.out, args.variants)
     for view, fits in result["fits"].items():
         for model, by_width in fits.items():
             for width, f in sorted(by_width.items(), key=lambda kv: int(kv[0])):
