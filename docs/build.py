@@ -452,8 +452,43 @@ def baselines_tables() -> str:
     return "\n".join(out) + "\n" + source(rel, f", {d['cpu']}, core {d['core']}, {d['date'][:10]}, `{d['command']}`")
 
 
+def ssp_tables(rel: str) -> str:
+    """A profiles comparison (`oceanloc profiles`' profiles.json) as its own markdown writes it."""
+    from oceanloc.profiles import markdown
+    return markdown(read_json(rel)) + source(rel)
+
+
+def ssp_strength_table(rel: str) -> str:
+    """The profiles figure's bins: step-1 accuracy per thermocline-strength bin, per method."""
+    d = read_json(rel)["strength"]
+    methods = list(d)
+    out = ["| surface minus bottom speed, m/s | samples | " + " | ".join(methods) + " |", "|---|---|" + "---|" * len(methods)]
+    for i, b in enumerate(d[methods[0]]):
+        lo, hi = b["strength_m_s"]
+        out.append(f"| {lo:g} to {hi:g} | {b['samples']} | " + " | ".join(
+            f"{d[m][i]['step1_accuracy_percent']:.1f} ({d[m][i]['step1_accuracy_ci95'][0]:.1f}-"
+            f"{d[m][i]['step1_accuracy_ci95'][1]:.1f})" for m in methods) + " |")
+    return "\n".join(out) + "\n" + source(rel, ", step-1 accuracy % (95 % interval, environments resampled)")
+
+
+def replicas_profiles() -> str:
+    rel = "bench/results/replicas.json"
+    d = read_json(rel)
+    p = d["profiles"]
+    return (f"`bench/replicas.py`'s profile arm ({p['envs']} Table 2 seabeds, each under its drawn profile and "
+            f"under isovelocity water, alternated on one core) measured a median {p['drawn_ms_per_env_core']:g} ms "
+            f"against {p['isovelocity_ms_per_env_core']:g} ms per environment, a median per-environment ratio of "
+            f"**{p['drawn_over_isovelocity']:g}x**, with about the same number of modes (a mean "
+            f"{p['drawn_modes_at_200_hz']:g} against {p['isovelocity_modes_at_200_hz']:g} at 200 Hz).\n"
+            + source(rel, f", {d['cpu']}, core {d['core']}, {d['date'][:10]}"))
+
+
 RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": train_step_table, "mini-step": mini_step_table, "mini-cases": mini_cases_table, "mini-targets": mini_targets_table, "mismatch": mismatch_table, "mini-noise": mini_noise_table, "mismatch-verdicts": mismatch_verdicts, "trial": trial_tables, "replicas": replicas_table, "generate": generate_tables, "storage": storage_table, "stream": stream_table, "headline": headline_table,
-             "coverage": lambda: paired_table("docs/results/coverage/paired.json")}
+             "coverage": lambda: paired_table("docs/results/coverage/paired.json"),
+             "ssp-profiles": lambda: ssp_tables("docs/mini/ssp/profiles.json"),
+             "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
+             "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
+             "replicas-profiles": replicas_profiles}
 PAGES = {"docs/reference/cli.md": cli_page, "docs/reference/config.md": config_page}
 
 

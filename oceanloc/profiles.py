@@ -182,7 +182,7 @@ def markdown(m: dict) -> str:
             lines.append(f"| {name} | " + " | ".join(
                 f"{row[k]['points']:+.1f} ({row[k]['ci95'][0]:+.1f} to {row[k]['ci95'][1]:+.1f})" if k in row else ""
                 for k in pairs) + " |")
-    if any(m["cases"].values()):
+    if any(m.get("cases", {}).values()):  # comparisons written before profiles.json kept the cases have none
         cases = list(dict.fromkeys(c for v in m["cases"].values() for c in v))
         fmt = ".1f" if m["case_metric"].endswith("_percent") else ".2f"
         lines += ["", f"{m['model']} alone on the paper's cases 1-4, isovelocity water ({m['case_metric']}):",
