@@ -70,13 +70,20 @@ def range_phasors(k, ranges_m) -> np.ndarray:
 
 @njit(cache=True)
 def _modulus_kernel(p, out):
-    """(F, Z, 2R) interleaved re/im -> |p| as (Z, R, F), in one pass."""
+    """(F, Z, 2R) interleaved re/im -> |p| as (Z, R, F), in one pass. A row's moduli are taken into a
+    contiguous buffer first, where the float32 square roots vectorize, and only then spread over
+    out's frequency-last layout (a square root per strided store ran at half the speed); float32's
+    sqrt equals the float64 one rounded, so the values are the same."""
     F, Z, R2 = p.shape
+    row = np.empty(R2 // 2, np.float32)
     for f in range(F):
         for z in range(Z):
+            pz = p[f, z]
             for j in range(R2 // 2):
-                re, im = p[f, z, 2 * j], p[f, z, 2 * j + 1]
-                out[z, j, f] = math.sqrt(re * re + im * im)
+                re, im = pz[2 * j], pz[2 * j + 1]
+                row[j] = np.sqrt(re * re + im * im)
+            for j in range(R2 // 2):
+                out[z, j, f] = row[j]
 
 
 def _modal_sum(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
