@@ -85,11 +85,16 @@ def piecewise(q_tilde, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
 
 
 def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
-    """n_f None: the whole last axis is one segment."""
+    """n_f None: the whole last axis is one segment.
+
+    Each block is worked on transposed, frequency by sample: the minimum and the segment maxima are
+    then reductions across samples, which numpy vectorizes, where a reduction along a 20-element
+    segment of each sample pays its setup per sample (reduceat and min took 0.9 of a replica's 1.5
+    ms). The arithmetic, element by element, is the same float32 (or float64)."""
     dtype = _check_dtype(dtype)
     n_freqs = _n_freqs(x)
     starts = np.zeros(1, int) if n_f is None else segments(n_freqs, n_f)
-    lengths = np.diff(np.append(starts, n_freqs))
+    bounds = list(zip(starts.tolist(), [*starts[1:].tolist(), n_freqs]))
     x = np.asarray(x)
     rows = x.reshape(-1, n_freqs)
     work = np.float64 if x.dtype in (np.float64, np.complex128) else np.float32
@@ -100,21 +105,21 @@ def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
         block = rows[i:i + _CHUNK_ROWS]
         if block.dtype == np.float16:
             block = to_float32(block)
-            np.abs(block, out=block)  # Eq. 2, in place on the fresh float32 copy
-        else:
-            block = np.abs(block).astype(work, copy=False)  # Eq. 2, for real input too
-        peak = np.maximum.reduceat(block, starts, axis=1)
+        q = np.empty((n_freqs, len(block)), work)
+        np.abs(block.T, out=q, casting="same_kind")  # Eq. 2, for real input too
+        peak = np.stack([q[a:b].max(axis=0) for a, b in bounds])  # (segments, samples)
         if subtract_min:
-            low = block.min(axis=1, keepdims=True)
-            block = block - low
-            peak -= low  # rounding is monotonic, so this is exactly max(block - low)
+            low = q.min(axis=0)
+            q -= low
+            peak -= low  # rounding is monotonic, so this is exactly max(q - low)
         # x / inf = 0 turns a zero peak into zeros without a 0/0; a NaN peak stays NaN, so its
         # segment does (without the min, nothing else spreads it: that is done below)
         peak[peak <= 0] = np.inf
-        result = block / np.repeat(peak, lengths, axis=1)
+        for (a, b), p in zip(bounds, peak):
+            q[a:b] /= p
         if not subtract_min:
-            result[np.isnan(peak).any(axis=1)] = np.nan
-        out[i:i + _CHUNK_ROWS] = to_float16(result) if dtype == np.float16 else result
+            q[:, np.isnan(peak).any(axis=0)] = np.nan
+        out[i:i + _CHUNK_ROWS] = to_float16(q.T) if dtype == np.float16 else q.T
     return out.reshape(x.shape)
 
 
