@@ -105,7 +105,7 @@ def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
         block = rows[i:i + _CHUNK_ROWS]
         if block.dtype == np.float16:
             block = to_float32(block)
-        q = np.empty((n_freqs, len(block)), work)
+        q = _transposed(len(block), n_freqs, work)
         np.abs(block.T, out=q, casting="same_kind")  # Eq. 2, for real input too
         peak = np.stack([q[a:b].max(axis=0) for a, b in bounds])  # (segments, samples)
         if subtract_min:
@@ -121,6 +121,15 @@ def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
             q[:, np.isnan(peak).any(axis=0)] = np.nan
         out[i:i + _CHUNK_ROWS] = to_float16(q.T) if dtype == np.float16 else q.T
     return out.reshape(x.shape)
+
+
+def _transposed(n: int, n_freqs: int, work) -> np.ndarray:
+    """An (n_freqs, n) array whose rows are an odd number of cache lines apart: a stride of a power
+    of two (2,048 float32 samples: 8 KB) maps every frequency's row to the same cache sets, and the
+    reductions across rows ran 1.6x slower than across a padded array."""
+    line = 64 // np.dtype(work).itemsize
+    lines = -(-n // line)
+    return np.empty((n_freqs, (lines + 1 - lines % 2) * line), work)[:, :n]
 
 
 def _n_freqs(x) -> int:
