@@ -18,6 +18,15 @@ The profile arm (configs/paper-ssp.yaml, datagen.problem.profiles): the same sea
 sampled grid environments, each under its own drawn thermocline-family profile, against the same
 seabed under paper.yaml's isovelocity column, the two alternated environment by environment: what a
 refracting column costs the engine (its Magnus sublayers) and how many more modes it traps.
+
+The focalized arm: one evaluation of focalized MFP's objective's replica (infer.mfp.replica: modes
+at 101 frequencies, the field at one source position, its features) at each sampled environment's
+parameters, what differential evolution pays about 7,500 times a sample.
+
+Jobs alternate in blocks of BLOCK environments, so that each runs warm, as a generation worker runs
+environment after environment, while drift still reaches both: alternating every environment, each
+job started with the caches and predictors the other had left (pykrak's 80 ms evict them), which
+doubled the engine's solve.
 """
 import os
 
@@ -47,6 +56,7 @@ from datagen.problem.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_conf
 
 RESULT = ROOT / "bench" / "results" / "replicas.json"
 SEED = 2019
+BLOCK = 4  # environments a job runs before the other takes over
 
 
 def engine_spectra(env, freqs_hz, depths_m, ranges_m):
@@ -113,6 +123,24 @@ def profile_arm(indices) -> dict:
             **{f"{k}_modes_at_200_hz": round(float(np.mean(v)), 1) for k, v in modes.items()}}
 
 
+def focalized_arm(grid, envs) -> dict:
+    """Milliseconds of one focalized-MFP replica (infer.mfp.replica) at each environment's parameters
+    and a source at 5 km and half its water depth; median over environments, each the median of 5."""
+    from infer.mfp import ENV_FIELDS, replica
+    ms = []
+    for env in envs:
+        theta = [getattr(env, name) for name in ENV_FIELDS] + [5000.0, 0.5 * env.water_depth_m]
+        replica(theta, grid.fixed, FREQS_HZ)
+        one = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            q = replica(theta, grid.fixed, FREQS_HZ)
+            one.append(time.perf_counter() - t0)
+        assert q is not None and np.isfinite(q).all()
+        ms.append(1e3 * float(np.median(one)))
+    return {"envs": len(envs), "ms_per_replica": round(float(np.median(ms)), 3)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--envs", type=int, default=24, help="grid environments timed (default 24)")
@@ -136,13 +164,15 @@ def main(argv=None) -> int:
     for field in fields.values():  # warm-up: caches, first-touch allocations
         timed_job(field, envs[0])
 
-    # per environment and job: (modes + field, features) seconds; jobs alternate so drift hits both
+    # per environment and job: (modes + field, features) seconds; jobs alternate block by block so
+    # drift hits both
     sec = {name: [] for name in fields}
-    for env in envs[1:]:
+    for b in range(1, len(envs), BLOCK):
         for name, field in fields.items():
-            sec[name].append(timed_job(field, env))
+            sec[name] += [timed_job(field, env) for env in envs[b:b + BLOCK]]
     track = track_arm(envs[1:1 + max(1, 1 if args.quick else args.tracks)])
     profiles = profile_arm(indices[1:])
+    focalized = focalized_arm(grid, envs[1:])
     ms = {name: 1e3 * np.array(s) for name, s in sec.items()}  # (envs, 2)
     total = {name: m.sum(1) for name, m in ms.items()}
     result = {
@@ -158,6 +188,8 @@ def main(argv=None) -> int:
         "features_ms": round(float(np.median(np.r_[ms["engine"][:, 1], ms["pykrak"][:, 1]])), 2),
         "track": track,
         "profiles": profiles,
+        "focalized": focalized,
+        "block": BLOCK,
         "envs": n_envs,
         "freqs": FREQS_HZ.size, "source_depths": SOURCE_DEPTHS_M.size, "ranges": RANGES_M.size,
         "pykrak_points_per_wavelength": po.KRAKEN_DEFAULT_PPW,

@@ -209,13 +209,24 @@ def headline_table() -> str:
 
 
 def replicas_table() -> str:
+    """bench/replicas.py's arms against the replica engine's targets (issue 41)."""
     rel = "bench/results/replicas.json"
     d = read_json(rel)
-    out = ["| engine | ms per environment per core | |", "|---|---|---|",
-           f"| this project | {d['engine_ms_per_env_core']:g} (modes + field {d['engine_field_ms']:g}, features "
-           f"{d['features_ms']:.2f}) | target 5 |",
-           f"| pykrak, KRAKEN's {d['pykrak_points_per_wavelength']} points per wavelength | {d['pykrak_ms_per_env_core']:g} | |",
-           f"| speed-up | **{d['speedup']:g}x** | target >= 5x |"]
+    t, p, f = d["track"], d["profiles"], d["focalized"]
+    out = ["| measure | this engine | target |", "|---|---|---|",
+           f"| one environment's replicas, ms of one core | {d['engine_ms_per_env_core']:g} (modes + field "
+           f"{d['engine_field_ms']:g}, features {d['features_ms']:.2f}) | <= 3 |",
+           f"| pykrak on the same job, KRAKEN's {d['pykrak_points_per_wavelength']} points per wavelength, ms | "
+           f"{d['pykrak_ms_per_env_core']:g} | |",
+           f"| speed-up over pykrak | **{d['speedup']:g}x** | >= 30x |",
+           f"| a drawn sound-speed profile over its seabed in isovelocity water ({p['envs']} seabeds; "
+           f"{p['drawn_ms_per_env_core']:g} against {p['isovelocity_ms_per_env_core']:g} ms) | "
+           f"{p['drawn_over_isovelocity']:g}x | <= 1.5x |",
+           f"| a range-dependent track of {t['nodes']} nodes, s ({t['track_over_nodes_x_solve']:g}x its nodes times "
+           f"one range-independent solve of {1e3 * t['seconds_per_range_independent_solve']:.2g} ms) | "
+           f"{t['seconds_per_track']:g} | <= 0.5 |",
+           f"| one focalized-MFP replica (modes at {d['freqs']} f, one source position, its features), ms | "
+           f"{f['ms_per_replica']:g} | <= 1.5 |"]
     return "\n".join(out) + "\n" + source(rel, f", {d['cpu']}, core {d['core']}, 1-minute load {d['load_average_1min']:g}, "
                                           f"{d['date'][:10]}, `python bench/replicas.py`")
 
@@ -471,6 +482,26 @@ def ssp_strength_table(rel: str) -> str:
     return "\n".join(out) + "\n" + source(rel, ", step-1 accuracy % (95 % interval, environments resampled)")
 
 
+def scaling_recipe_table() -> str:
+    """The width-16 laws on the in-prior suite, the scaling sweep's recipe (whole records, one-hot,
+    argmax) against issue 39's (chapters, soft range labels, median read-out), and the passes each
+    puts the mini's targets at; then the recipe sweep's pairs at equal passes."""
+    old, new = "docs/mini/scaling/scaling.json", "docs/mini/scaling/recipe/scaling.json"
+    out = ["| model | recipe | law on the in-prior suite | its check (largest budget) | passes to the mini's target | "
+           "to the paper's four-case mean |", "|---|---|---|---|---|---|"]
+    for model in ("ResNet50-1", "ResNet50-2-2-R"):
+        for label, rel in (("whole records, one-hot, argmax", old), ("chapters, soft range labels, median", new)):
+            f = read_json(rel)["fits"]["in_prior"][model]["16"]
+            h, pred = f["holdout"], f["predictions"]
+            mini, paper = pred["the mini's target"], pred["the paper's four-case mean"]
+            out.append(f"| {model} | {label} | {f['a']:.3g} x passes^-{f['b']:.2f} | {h['predicted']:.3g} predicted, "
+                       f"{h['measured']:.3g} measured ({h['ratio']:.2f}x) | {mini:.2g} | {paper:.2g} |")
+    return ("\n".join(out) + "\n\nMetric: ResNet50-1's step-1 error % (100 - accuracy), ResNet50-2-2-R's range MAE km.\n"
+            + source(f"{old}`, `{new}") + "\nPaired at equal passes in the recipe sweep (`records-*` minus `recipe-*`: "
+            "> 0 where the new recipe is better for range, < 0 for step-1 accuracy points; and each range model's "
+            "median read-out against its own argmax):\n\n" + paired_table("docs/mini/scaling/recipe/paired.json"))
+
+
 def replicas_profiles() -> str:
     rel = "bench/results/replicas.json"
     d = read_json(rel)
@@ -488,7 +519,8 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-profiles": lambda: ssp_tables("docs/mini/ssp/profiles.json"),
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
-             "replicas-profiles": replicas_profiles}
+             "replicas-profiles": replicas_profiles,
+             "scaling-recipe": scaling_recipe_table}
 PAGES = {"docs/reference/cli.md": cli_page, "docs/reference/config.md": config_page}
 
 
