@@ -240,8 +240,8 @@ def generate_tables() -> str:
            f"| Ray, {d['workers']} workers, writing shards | {d['ray_env_per_s']:g} | {d['ray_samples_per_s']:,} | "
            f"{d['ray_core_ms_per_env']:g} |",
            f"| overhead of Ray + shard writing | | | **{100 * d['overhead']:.0f}%** (target 20%) |", "",
-           f"The overhead splits into Ray itself +{100 * parts['ray']:.0f}%, two processes sharing two cores "
-           f"+{100 * parts['sharing_2_cores']:.0f}% and shard writing +{100 * parts['shard_writing']:.0f}%.", "",
+           f"The overhead splits into Ray itself {100 * parts['ray']:+.0f}%, two processes sharing two cores "
+           f"{100 * parts['sharing_2_cores']:+.0f}% and shard writing {100 * parts['shard_writing']:+.0f}%.", "",
            "| dataset figure | measured | target |", "|---|---|---|",
            f"| bytes on disk per sample, all overheads | {d['bytes_per_sample_on_disk']:g} | <= 220 |",
            f"| bytes read per used sample / stored bytes, worst of the nine models | "
