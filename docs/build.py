@@ -502,6 +502,80 @@ def scaling_recipe_table() -> str:
             "median read-out against its own argmax):\n\n" + paired_table("docs/mini/scaling/recipe/paired.json"))
 
 
+# ---- the mini's scaling curves: oceanloc scaling's scaling.csv and scaling.json under docs/mini/scaling/ ----
+
+def scaling_tables(rel: str) -> str:
+    """One curve's runs, laws, paired changes and seed spread, written by `oceanloc scaling`'s own
+    markdown from the curve's committed scaling.csv (the runs) and scaling.json (what the fits and the
+    pairs, which need the sweep's per-sample scores, found)."""
+    from oceanloc import scaling as s
+    written, rows = read_json(f"{rel}/scaling.json"), s.read_table(ROOT / rel / "scaling.csv")
+    return (s.markdown(rows, written["fits"], written["mfp_in_prior"], written["paired"], s.suites_of(rows),
+                       s.seed_spread(rows)) + source(f"{rel}/scaling.csv`, `{rel}/scaling.json"))
+
+
+#: the width-16 curves the mini's targets are read from: (folder, the recipe its runs trained and the CPU,
+#: the models read there: the cascade sweeps' own step-1 and step-2 models are a few small budgets each)
+TARGET_CURVES = (("docs/mini/scaling", "whole records, one-hot, argmax; Zen 3", ("ResNet50-1", "ResNet50-2-2-R")),
+                 ("docs/mini/scaling/recipe", "chapters, soft range labels, median; Zen 5", ("ResNet50-1", "ResNet50-2-2-R")),
+                 ("docs/mini/scaling/depth", "whole records, argmax; Zen 4", ("ResNet50-2-2-D",)),
+                 ("docs/mini/scaling/cascade", "whole records, argmax; Zen 4", ("cascade",)),
+                 ("docs/mini/scaling/cascade-zen3", "whole records, argmax; Zen 3", ("cascade",)))
+
+
+def sci(x: float) -> str:
+    """2 significant figures, the exponent without its sign and zeros: 1.3e8."""
+    mantissa, _, exp = f"{x:.1e}".partition("e")
+    return f"{mantissa.removesuffix('.0')}e{int(exp)}" if abs(int(exp)) > 2 else f"{x:.2g}"
+
+
+def scaling_targets() -> str:
+    """Each width-16 law on the in-prior suite read at each target (oceanloc.scaling.targets) and at the
+    exhaustive search's figure on the same samples, in passes and in multiples of make mini's."""
+    from oceanloc.scaling import CASCADE, schedule_passes, passes_to, targets
+    mini, goals = schedule_passes("mini", "mini"), targets()
+    names = list(goals["ResNet50-1"])
+    out = ["| model | curve (recipe; CPU) | law on the in-prior suite | its check | its check on the cases' mean | "
+           + " | ".join(names) + " | the exhaustive search on the same samples |", "|---|---|---|---|---|" + "---|" * (len(names) + 1)]
+    ratio = lambda h: f"{h['ratio']:.2f}x" if h else "unchecked"
+    at = lambda p, m: "never" if p is None else f"{sci(p)} ({p / mini[m]:,.0f}x)" if p >= 10 * mini[m] else \
+        f"{sci(p)} ({p / mini[m]:.2g}x)"
+    for rel, recipe, models in TARGET_CURVES:
+        written = read_json(f"{rel}/scaling.json")
+        mfp = written["mfp_in_prior"] or {}
+        for model in models:
+            f = written["fits"]["in_prior"][model]["16"]
+            cells = [at(passes_to(f["a"], f["b"], goals[model][n]), model) if n in goals[model] else "-" for n in names]
+            search = at(passes_to(f["a"], f["b"], mfp[model]), model) + f" to {mfp[model]:.3g}" if model in mfp else "-"
+            cases = written["fits"]["cases"].get(model, {}).get("16", {})
+            a = f"{f['a']:,.0f}" if f["a"] >= 100 else f"{f['a']:.3g}"
+            out.append(f"| {model} | {recipe} (`{rel}`) | {a} x passes^-{f['b']:.2f} | {ratio(f.get('holdout'))} | "
+                       f"{ratio(cases.get('holdout'))} | " + " | ".join(cells) + f" | {search} |")
+    metric = {"ResNet50-1": "step-1 error %", "ResNet50-2-2-R": "range MAE km", "ResNet50-2-2-D": "depth MAE m",
+              CASCADE: "range MAE km over 1-20 km"}
+    return ("\n".join(out) + "\n\nEach cell: the passes at which the law reaches the target, and that as a multiple of "
+            "make mini's passes for the model (" + ", ".join(f"{m} {sci(mini[m])}" for m in metric) + "; the cascade's: "
+            "its nine models' together). The targets: " + "; ".join(
+                f"{m} ({metric[m]}) " + ", ".join(f"{goals[m][n]:.3g}" for n in names if n in goals[m]) for m in metric)
+            + ", in the columns' order. A check is the law fitted without its largest budget, its prediction "
+            "there over the measurement.\n" + source("`, `".join(f"{rel}/scaling.json" for rel, _, _ in TARGET_CURVES)))
+
+
+def batch_table() -> str:
+    """configs/sweeps/mini-batch.yaml's runs (oceanloc sweep's sweep.csv): what a 4x global batch costs
+    ResNet50-2-2-R at equal sample passes."""
+    rel = "docs/mini/batch/sweep.csv"
+    with open(ROOT / rel) as f:
+        rows = list(csv.DictReader(f))
+    out = ["| variant | batch | steps | validation MAE km | best validation loss (its step) | case 1 | case 2 | case 3 | "
+           "case 4 (range MAE km) |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['variant']} | {int(r['batch_size']):,} | {int(r['steps']):,} | {float(r['last_val_mae_km']):.3f} | "
+                   f"{float(r['best_val_loss']):.3f} ({int(r['best_step']):,}) | "
+                   + " | ".join(f"{float(r[f'case{i}']):.3f}" for i in range(1, 5)) + " |")
+    return "\n".join(out) + "\n" + source(rel)
+
+
 def replicas_profiles() -> str:
     rel = "bench/results/replicas.json"
     d = read_json(rel)
@@ -520,7 +594,10 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             "scaling-recipe": scaling_recipe_table}
+             "scaling-recipe": scaling_recipe_table, "scaling-targets": scaling_targets, "mini-batch": batch_table,
+             **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
+                for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
+                            "docs/mini/scaling/cascade-zen3", "docs/mini/scaling/seeds")}}
 PAGES = {"docs/reference/cli.md": cli_page, "docs/reference/config.md": config_page}
 
 

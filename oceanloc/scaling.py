@@ -61,14 +61,14 @@ MAE_KEY = {"ResNet50-2-2-R": "range_mae_km", "ResNet50-2-2-D": "depth_mae_m",  #
            CASCADE: "range_mae_km"}  # and of the cascade
 
 
-def paper_passes() -> dict:
-    """The paper's schedule in sample passes per model: configs/train/paper.yaml's epochs x the paper
-    grid's samples per epoch (datagen.generation.plan), as train summary counts them; the cascade's,
-    its nine models' together."""
+def schedule_passes(grid: str = "paper", train: str = "paper") -> dict:
+    """A schedule in sample passes per model: the training config's epochs x the grid's samples per
+    epoch (datagen.generation.plan), as train summary counts them; the cascade's, its nine models'
+    together. The paper's by default; ("mini", "mini") is make mini's."""
     from datagen.generation.plan import make_plan
     from datagen.problem.grids import load_config
     from train.config import load_train_config
-    plan, cfg = make_plan(load_config("paper")), load_train_config("paper")
+    plan, cfg = make_plan(load_config(grid)), load_train_config(train)
     every = {m.name: cfg.epochs[m.task] * plan.samples(m) for m in plan.config.models}
     return {**{m: p for m, p in every.items() if m in METRIC}, CASCADE: sum(every.values())}
 
@@ -349,7 +349,7 @@ def plot(rows: list[dict], fits: dict, mfp: dict | None, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    goals, schedule = targets(), paper_passes()
+    goals, schedule = targets(), schedule_passes()
     views = [v for v in VIEWS if fits.get(v)]
     models = sorted({m for v in views for m in fits[v]})
     fig, axes = plt.subplots(len(views), len(models), figsize=(5.2 * len(models), 3.8 * len(views)), dpi=150,
@@ -427,7 +427,8 @@ def markdown(rows: list[dict], fits: dict, mfp: dict | None, changes: dict, suit
                 h = f.get("holdout")
                 check = (f"{h['predicted']:.3g} predicted, {h['measured']:.3g} measured ({h['ratio']:.2f}x)"
                          if h else "")
-                n = f"{f['budgets']}" + ("" if f["runs"] == f["budgets"] else f" ({f['runs']} runs)")
+                budgets = f.get("budgets", f["runs"])  # a scaling.json written before runs had seeds: one run a budget
+                n = f"{budgets}" + ("" if f["runs"] == budgets else f" ({f['runs']} runs)")
                 lines.append(f"| {VIEWS[view]} | {model} | {width} | {n} | {law} | {pred} | {check} |")
     change = lambda c: f"{c['difference']:+.3g} ({c['ci95'][0]:+.3g} to {c['ci95'][1]:+.3g})" + (
         "; seed by seed " + ", ".join(f"{v:+.3g}" for v in c["by_seed"].values()) if c.get("by_seed") else "")
@@ -505,7 +506,7 @@ def scaling(runs, out, variants=None) -> dict:
     changes, spread = steps(rows), seed_spread(rows)
     result = {"views": VIEWS, "fits": fits, "mfp_in_prior": mfp, "paired": changes, "reproduced": reproduced,
               "suites": {m: next(iter(v), None) for m, v in suites.items()}, "seeds": spread,
-              "paper_passes": paper_passes(), "runs": [str(s) for s in sources]}
+              "paper_passes": schedule_passes(), "runs": [str(s) for s in sources]}
     write_json(out / "scaling.json", result)
     write_text(out / "scaling.md", markdown(rows, fits, mfp, changes, suites, spread))
     plot(rows, fits, mfp, out / "scaling.png")
