@@ -269,6 +269,32 @@ def train_step_table() -> str:
                                           f"{d['threads']} threads, {d['date'][:10]}, `python bench/train.py`")
 
 
+def loader_table() -> str:
+    """One DataLoader worker's rate per model and where a batch's time goes (bench/train.py's loader arm)."""
+    rel = "bench/results/train.json"
+    d = read_json(rel)["loader"]
+    parts = ("features", "buffer", "tar", "decode", "labels", "flatten", "interleave", "validate", "other")
+    out = ["| model | samples/s | us a batch | " + " | ".join(parts) + " |", "|---|---|---|" + "---|" * len(parts)]
+    for name, m in d["models"].items():
+        share = m["split"]["share"]
+        out.append(f"| {name} | {m['samples_per_s']:,} | {m['us_per_batch']:.0f} | "
+                   + " | ".join(f"{100 * share[k]:.0f} %" for k in parts) + " |")
+    return ("\n".join(out) + "\n\nThe shares are of an instrumented epoch's batch (`buffer`: the shuffle buffer; "
+            "`tar`: reading the shards).\n" + source(rel, f" (`loader`), {d.get('cpu', 'its CPU')}, `python bench/train.py --skip-model`"))
+
+
+def train_all_line() -> str:
+    rel = "bench/results/train_all.json"
+    d = read_json(rel)
+    s = d["median_s"]
+    return (f"Fitted in the `train all` process, as it fits every one-rank model: **{s['in_one_process']:.1f} s**; a "
+            f"`python -m train fit` process per model: {s['a_process_per_model']:.1f} s, medians of "
+            f"{len(d['seconds']['in_one_process'])} runs an arm. That is {d['saved_per_model_s']:.1f} s a model of starting "
+            f"Python and importing torch and Lightning; the two arms end with weights "
+            f"{'equal tensor for tensor' if d['weights_equal'] else 'that differ'}.\n"
+            + source(rel, f", {d['cpu']}, {d['steps_per_model']} steps a model, at {d['git']}"))
+
+
 def mini_step_table() -> str:
     """bench/mini_cpu.py: the mini network's step per AdamW implementation, compile and precision, and
     the real fits beside it (one run, the arms alternating)."""
@@ -482,6 +508,48 @@ def ssp_strength_table(rel: str) -> str:
     return "\n".join(out) + "\n" + source(rel, ", step-1 accuracy % (95 % interval, environments resampled)")
 
 
+def infer_reading() -> str:
+    """One route's latency (a trained model's confident sample: step 1 and its interval's two networks)
+    summed from bench/infer.py's per-network medians, and the batch rate of one network."""
+    rel = "bench/results/infer.json"
+    d = read_json(rel)
+    one, batch = d["per_model_ms"]["1"], d["per_model_ms"]["256"]
+    route = {arm: sum(v for k, v in one[arm].items()) for arm in ("onnx_int8", "onnx", "torch")}
+    int8_pass = batch["onnx_int8"]["ResNet50-1"]
+    per_net = 256 / (int8_pass / 1e3)
+    goal = d["goals"]["samples_per_s_per_core"]
+    return (f"A trained model's confident sample takes one route, 3 networks: from the per-network rows, about "
+            f"{route['onnx_int8']:.1f} ms in int8 (Eqs. 2-4 included), {route['onnx']:.0f} ms in onnxruntime fp32 and "
+            f"{route['torch']:.0f} ms in torch fp32. So on this CPU the **latency goal "
+            f"({d['goals']['latency_ms']:g} ms) would be met by int8 only for confident samples** (summed from the "
+            f"per-network medians, not measured as one route in int8), and is missed as the random bundle routes; the "
+            f"**throughput goal is missed** by far: at batch 256 (a pass of {int8_pass:.0f} ms) int8 runs one network at "
+            f"{per_net:.0f} samples/s, {per_net / 3:.0f} a sample of one route, and {goal:,.0f} a core would need "
+            f"{goal / (per_net / 3):.0f} times that.\n" + source(rel, f" (`per_model_ms`), {d['cpu']}, {d['date'][:10]}"))
+
+
+def baselines_reading() -> str:
+    """What bench/baselines.py's one-sample arms say, each figure from its JSON."""
+    rel = "bench/results/baselines.json"
+    d = read_json(rel)
+    one, paper, foc = d["one_sample_s"], d["paper_s_per_sample"], d["mfp_focalized"]
+    net, grid = one["cascade_torch_one_route"], one["mfp_exhaustive_paper_grid_formula"]
+    freqs = 101  # a replica's features: 101 float32 magnitudes
+    phi = [r["phi"] for r in foc["runs"]]
+    return (f"One sample of the full-size cascade costs what the paper reports ({net:.3g} s against "
+            f"{paper['networks_one_i7_core']:g} s), and the exhaustive search over the paper's grid, even with every "
+            f"replica's features held in memory ({grid['replicas'] * freqs * 4 / 1e9:.0f} GB in float32, read once per "
+            f"sample), costs {grid['s']:g} s: the networks are {grid['s'] / net:.0f} times faster per sample there, not "
+            f"the thousand the mission asks. Over the mini's {one['mfp_exhaustive_data']['replicas'] / 1e6:.1f} M replicas "
+            f"the search is only {one['mfp_exhaustive_data']['s'] / net:.0f} times slower than the cascade, and over the "
+            f"tiny grid it is {net / one['mfp_exhaustive_tiny']['s']:.0f} times faster: the network's time is fixed while "
+            f"the search's grows with the database, which is the paper's argument for the networks. Focalization's "
+            f"{one['mfp_focalized']:g} s is not comparable with the paper's SAGA {paper['saga']:g} s: another machine, "
+            f"another optimizer and a budget of {foc['runs'][0]['evaluations']:,} mode solves where the paper gives "
+            f"SAGA's none, so the two stand side by side and no ratio is drawn. Its Eq. 14 stopped at "
+            f"{min(phi):.2f}-{max(phi):.2f} on these clean, off-grid samples.\n" + source(rel, f", {d['cpu']}, {d['date'][:10]}"))
+
+
 def scaling_recipe_table() -> str:
     """The width-16 laws on the in-prior suite, the scaling sweep's recipe (whole records, one-hot,
     argmax) against issue 39's (chapters, soft range labels, median read-out), and the passes each
@@ -594,7 +662,7 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             "scaling-recipe": scaling_recipe_table, "scaling-targets": scaling_targets, "mini-batch": batch_table,
+             "scaling-recipe": scaling_recipe_table, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
                             "docs/mini/scaling/cascade-zen3", "docs/mini/scaling/seeds")}}
