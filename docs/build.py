@@ -550,24 +550,35 @@ def baselines_reading() -> str:
             f"{min(phi):.2f}-{max(phi):.2f} on these clean, off-grid samples.\n" + source(rel, f", {d['cpu']}, {d['date'][:10]}"))
 
 
-def scaling_recipe_table() -> str:
+#: the scaling sweeps run again in issue 39's recipe: region -> (models, the old curve's folder, the new
+#: curve's folder, the new recipe in words); the new folder holds the recipe sweep's paired.json too
+RECIPE_CURVES = {
+    "scaling-recipe": (("ResNet50-1", "ResNet50-2-2-R"), "docs/mini/scaling", "docs/mini/scaling/recipe",
+                       "chapters, soft range labels, median"),
+    "scaling-recipe-depth": (("ResNet50-2-2-D",), "docs/mini/scaling/depth", "docs/mini/scaling/recipe-depth",
+                             "chapters, median")}
+METRICS = {"ResNet50-1": "ResNet50-1's step-1 error % (100 - accuracy)", "ResNet50-2-2-R": "ResNet50-2-2-R's range MAE km",
+           "ResNet50-2-2-D": "ResNet50-2-2-D's depth MAE m"}
+
+
+def scaling_recipe_table(region: str) -> str:
     """The width-16 laws on the in-prior suite, the scaling sweep's recipe (whole records, one-hot,
-    argmax) against issue 39's (chapters, soft range labels, median read-out), and the passes each
-    puts the mini's targets at; then the recipe sweep's pairs at equal passes."""
-    old, new = "docs/mini/scaling/scaling.json", "docs/mini/scaling/recipe/scaling.json"
+    argmax) against issue 39's, and the passes each puts the mini's targets at; then the recipe
+    sweep's pairs at equal passes."""
+    models, old, new, words = RECIPE_CURVES[region]
     out = ["| model | recipe | law on the in-prior suite | its check (largest budget) | passes to the mini's target | "
            "to the paper's four-case mean |", "|---|---|---|---|---|---|"]
-    for model in ("ResNet50-1", "ResNet50-2-2-R"):
-        for label, rel in (("whole records, one-hot, argmax", old), ("chapters, soft range labels, median", new)):
-            f = read_json(rel)["fits"]["in_prior"][model]["16"]
+    for model in models:
+        for label, rel in (("whole records, one-hot, argmax", old), (words, new)):
+            f = read_json(f"{rel}/scaling.json")["fits"]["in_prior"][model]["16"]
             h, pred = f["holdout"], f["predictions"]
             mini, paper = pred["the mini's target"], pred["the paper's four-case mean"]
             out.append(f"| {model} | {label} | {f['a']:.3g} x passes^-{f['b']:.2f} | {h['predicted']:.3g} predicted, "
                        f"{h['measured']:.3g} measured ({h['ratio']:.2f}x) | {mini:.2g} | {paper:.2g} |")
-    return ("\n".join(out) + "\n\nMetric: ResNet50-1's step-1 error % (100 - accuracy), ResNet50-2-2-R's range MAE km.\n"
-            + source(f"{old}`, `{new}") + "\nPaired at equal passes in the recipe sweep (`records-*` minus `recipe-*`: "
-            "> 0 where the new recipe is better for range, < 0 for step-1 accuracy points; and each range model's "
-            "median read-out against its own argmax):\n\n" + paired_table("docs/mini/scaling/recipe/paired.json"))
+    return ("\n".join(out) + "\n\nMetric: " + ", ".join(METRICS[m] for m in models) + ".\n"
+            + source(f"{old}/scaling.json`, `{new}/scaling.json") + "\nPaired at equal passes in the recipe sweep "
+            "(`records-*` minus `recipe-*`: > 0 where the new recipe is better for an error, < 0 for step-1 accuracy "
+            "points; and each step-2 model's median read-out against its own argmax):\n\n" + paired_table(f"{new}/paired.json"))
 
 
 # ---- the mini's scaling curves: oceanloc scaling's scaling.csv and scaling.json under docs/mini/scaling/ ----
@@ -644,6 +655,19 @@ def batch_table() -> str:
     return "\n".join(out) + "\n" + source(rel)
 
 
+def sweep_cases_table(rel: str) -> str:
+    """A sweep's runs case by case (its sweep.csv): what the cases' mean in scaling.csv averages over."""
+    with open(ROOT / rel) as f:
+        rows = list(csv.DictReader(f))
+    out = ["| variant | model | passes | case 1 | case 2 | case 3 | case 4 | in-prior suite | metric |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (r["model"], r["variant"].split("-")[0], int(r["samples"]))):
+        out.append(f"| {r['variant']} | {r['model']} | {int(r['samples']):,} | "
+                   + " | ".join(f"{float(r[f'case{i}']):.3g}" for i in range(1, 5))
+                   + f" | {float(r['mm:in-prior']):.3g} | {r['test']} |")
+    return "\n".join(out) + "\n" + source(rel)
+
+
 def replicas_profiles() -> str:
     rel = "bench/results/replicas.json"
     d = read_json(rel)
@@ -662,7 +686,8 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             "scaling-recipe": scaling_recipe_table, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
+             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table,
+             "recipe-depth-cases": lambda: sweep_cases_table("docs/mini/scaling/recipe-depth/sweep.csv"), "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
                             "docs/mini/scaling/cascade-zen3", "docs/mini/scaling/seeds")}}

@@ -33,6 +33,13 @@ is also paired against the first variant that trained it on as many samples (equ
 recipe, not of budget) on the suite's in-prior samples (the change of its metric, with a 95 % interval
 over environments), and each step-2 model's posterior-median read-out against its
 own argmax: OUT/paired.json, and a table in OUT/sweep.md.
+
+`validated: [names]` in a sweep file names variants whose best checkpoint is chosen on the in-prior
+factor of --validation SUITE (train fit --validation: environments of the prior at continuous
+positions) instead of the dataset's validation environment. A variant identical to an earlier one but
+for that trains the same network, so the pair at equal passes measures the choice of checkpoint
+alone. The suite chosen on is not the one scored on (--mismatch): that would grade a choice on the
+samples it was made with.
 """
 from __future__ import annotations
 
@@ -69,6 +76,7 @@ class Sweep:
     config: Path  # the training config every variant starts from
     models: tuple[str, ...]
     variants: dict  # name -> overrides (common merged in)
+    validated: tuple[str, ...] = ()  # variants whose checkpoint is chosen on --validation's suite
 
 
 def load_sweep(path) -> Sweep:
@@ -76,7 +84,7 @@ def load_sweep(path) -> Sweep:
     from train.config import TRAIN_CONFIGS
     path = resolve_config(path, SWEEPS)
     raw = read_yaml(path)
-    check_keys("", raw, ("config", "models", "variants"), ("common",))
+    check_keys("", raw, ("config", "models", "variants"), ("common", "validated"))
     config = resolve_config(raw["config"], TRAIN_CONFIGS)
     models = raw["models"]
     if not isinstance(models, list) or not models or not all(isinstance(m, str) for m in models):
@@ -91,8 +99,11 @@ def load_sweep(path) -> Sweep:
             raise ConfigError("variants", name, "names of letters, digits, '.', '_' and '-' (a folder each)")
         if not isinstance(over, dict | None):
             raise ConfigError(f"variants.{name}", over, "a mapping of training-config overrides")
+    validated = raw.get("validated") or []
+    if not isinstance(validated, list) or not set(validated) <= set(variants):
+        raise ConfigError("validated", validated, f"a list of this sweep's variants: {list(variants)}")
     return Sweep(path, config, tuple(models),
-                 {name: merge(common, over or {}, deep=True) for name, over in variants.items()})
+                 {name: merge(common, over or {}, deep=True) for name, over in variants.items()}, tuple(validated))
 
 
 def check_configs(sweep: Sweep, out) -> dict:
@@ -141,12 +152,14 @@ class SweepJob:
     dataset: object  # datagen.dataset.dataset.Dataset
     checked: dict  # variant -> (TrainConfig, the text of its config file): check_configs
     runs: dict  # (variant, model) -> train.fit.prepare's run
+    validation: Path | None = None  # the suite the sweep's validated variants choose checkpoints on
 
 
 def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None,
-                  mismatch=None) -> SweepJob:
+                  mismatch=None, validation=None) -> SweepJob:
     """Every check of a sweep, before any work (nothing is written): every variant's models, or
-    those of the variants named in `only`, and with `mismatch` the suite to score them on."""
+    those of the variants named in `only`, with `mismatch` the suite to score them on, and with
+    `validation` the suite its validated variants choose their checkpoints on."""
     from datagen.dataset.dataset import Dataset
     from datagen.dataset.suite import read_suite
     from train.fit import prepare
@@ -162,11 +175,20 @@ def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: l
     unknown = sorted(set(only or []) - set(sweep.variants))
     if unknown:
         raise ConfigError("--variants", unknown, f"variants of {sweep.path.name}: {list(sweep.variants)}")
+    if sweep.validated and validation is None:
+        raise ConfigError("--validation", None, f"a suite (python -m datagen mismatch) for the variants {list(sweep.validated)} "
+                          "to choose their checkpoints on")
+    if validation is not None and not sweep.validated:
+        raise ConfigError("--validation", str(validation), "given only to a sweep with `validated:` variants")
+    if validation is not None and suite is not None and suite_id(read_suite(validation, "--validation")[0]) == suite_id(suite):
+        raise ConfigError("--validation", str(validation), "a suite other than --mismatch's (checkpoints chosen on the "
+                          "samples they are scored on)")
     checked = {v: c for v, c in check_configs(sweep, out).items() if not only or v in only}
-    runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps)
+    chosen_on = {v: validation if v in sweep.validated else None for v in checked}
+    runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps, validation=chosen_on[v])
             for v, (cfg, _) in checked.items() for m in sweep.models}
     return SweepJob(sweep, Path(data), Path(out), max_steps, Path(mismatch) if mismatch else None, suite, ds,
-                    checked, runs)
+                    checked, runs, Path(validation) if validation is not None else None)
 
 
 def run_sweep(job: SweepJob) -> list[dict]:
@@ -184,7 +206,8 @@ def run_sweep(job: SweepJob) -> list[dict]:
             print(f"sweep: {i + 1}/{len(runs)} {variant} {model}: {run['steps']} steps, {where(ranks_of(run))}",
                   file=sys.stderr, flush=True)
             t0 = time.perf_counter()
-            code = fit_one(job.checked[variant][0], model, data, out / variant, None, job.max_steps, ranks=ranks_of(run))
+            code = fit_one(job.checked[variant][0], model, data, out / variant, None, job.max_steps, ranks=ranks_of(run),
+                           validation=job.validation if variant in job.sweep.validated else None)
             if code:
                 print(f"sweep: {variant} {model} failed (exit {code}); rerun to resume it", file=sys.stderr)
                 raise SystemExit(code)
@@ -332,6 +355,8 @@ def score(run: dict, bundle: Path, model: str, ds, seconds: float) -> dict:
             "samples": entry["steps"] * entry["batch_size"],
             "epochs": entry["steps"] * entry["batch_size"] / run["samples"], "seconds": round(seconds, 1),
             "best_val_loss": entry["best"]["val_loss"], "best_step": entry["best"]["step"],
+            # what best_val_loss is over where it is not the validation environment: the suite's sha256, begun
+            **({"chosen_on": entry["validation_suite"][:8]} if "validation_suite" in entry else {}),
             **{f"last_{k}": v for k, v in sorted(last.items())}, **tested}
 
 

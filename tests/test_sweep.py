@@ -562,3 +562,47 @@ def test_scaling_fits_one_recipe_of_a_sweep_that_pairs_two(tmp_path):
     for recipe, a in (("new", 10.0), ("old", 20.0)):
         f = scaling(runs, tmp_path / recipe, variants=[f"{recipe}-b{b}" for b in range(3)])["fits"]["cases"]
         assert f["ResNet50-2-2-R"]["16"]["a"] == pytest.approx(a) and f["ResNet50-2-2-R"]["16"]["runs"] == 3
+
+
+def test_a_validated_variant_chooses_its_checkpoint_on_the_suite_beside_its_twin(tiny_dataset, tmp_path, capsys):
+    """`validated:` variants choose their best checkpoint on --validation's in-prior factor. Their twin,
+    the same config otherwise, trains the same network step for step (validation draws nothing from
+    training's stream), so the pair at equal passes on the scored suite is the choice of checkpoint
+    alone. Refused in one line before any work: a validated sweep without --validation, --validation
+    on a sweep without validated variants, and the scored suite given as the one to choose on."""
+    import hashlib
+
+    import torch
+
+    from datagen.generation.mismatch import write_suite
+    from oceanloc.cli import main
+    data = tiny_dataset[0]
+    subprocess.run([sys.executable, "-m", "datagen", "verify", str(data)], cwd=ROOT, check=True, capture_output=True)
+    val, scored = tmp_path / "val", tmp_path / "scored"  # the prior alone: all the pair reads
+    write_suite("tiny", val, samples=32, seed=11, factors=("in-prior",), progress=False)
+    write_suite("tiny", scored, samples=32, seed=7, factors=("in-prior",), progress=False)
+    s = sweep_file(tmp_path, {"env": {}, "suite": {}})
+    s.write_text(s.read_text() + "validated: [suite]\n")
+    out = tmp_path / "sweep"
+    for extra, allowed in (([], "a suite (python -m datagen mismatch) for the variants ['suite']"),
+                           (["--validation", str(scored)], "a suite other than --mismatch's")):
+        code = main(["sweep", "--sweep", str(s), "--data", str(data), "--out", str(out), "--mismatch", str(scored), *extra])
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(lines) == 1 and lines[0].startswith("error: --validation:") and allowed in lines[0]
+        assert not out.exists()
+    (tmp_path / "plain").mkdir()
+    plain = sweep_file(tmp_path / "plain", {"env": {}})
+    assert main(["sweep", "--sweep", str(plain), "--data", str(data), "--out", str(out), "--validation", str(val)]) == 2
+    assert "given only to a sweep with `validated:` variants" in capsys.readouterr().err and not out.exists()
+    r = sweep_cli("--sweep", s, "--data", data, "--out", out, "--max-steps", 6, "--mismatch", scored, "--validation", val)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = {row["variant"]: row for row in csv.DictReader(open(out / "sweep.csv"))}
+    sha = hashlib.sha256((val / "suite.json").read_bytes()).hexdigest()
+    assert rows["suite"]["chosen_on"] == sha[:8] and rows["env"]["chosen_on"] == ""
+    assert rows["suite"]["best_val_loss"] != rows["env"]["best_val_loss"]  # another set's Eq. 12
+    last = [torch.load(out / v / "ResNet50-2-2-R" / "last.ckpt", map_location="cpu", weights_only=False)["state_dict"]
+            for v in ("env", "suite")]
+    assert last[0].keys() == last[1].keys() and all(torch.equal(last[0][k], last[1][k]) for k in last[0])
+    pair = next(p for p in json.loads((out / "paired.json").read_text())["rows"] if p["against"] == "env")
+    assert pair["variant"] == "suite" and pair["metric"] == "range_mae_km"
+    assert pair["difference"] == pytest.approx(pair["value"] - pair["before"])

@@ -16,6 +16,9 @@ def add_arguments(p):
     p.add_argument("--variants", nargs="+", default=None, metavar="NAME", help="only these variants (default: all)")
     p.add_argument("--mismatch", default=None, metavar="SUITE",
                    help="also score every model, and exhaustive MFP over DATA, on this mismatch suite (python -m datagen mismatch)")
+    p.add_argument("--validation", default=None, metavar="SUITE",
+                   help="the suite (python -m datagen mismatch) on whose in-prior factor the sweep file's `validated:` "
+                        "variants choose their best checkpoint; not --mismatch's")
     p.add_argument("--max-steps", type=int, default=None, help="cap every variant's steps (default: its schedule's)")
 
 
@@ -25,7 +28,8 @@ LOG = "sweep.log"
 def run(args) -> int:
     from oceanloc.console import Console
     from oceanloc.sweep import load_sweep, prepare_sweep, run_sweep
-    job = prepare_sweep(load_sweep(args.sweep), args.data, args.out, args.max_steps, args.variants, args.mismatch)
+    job = prepare_sweep(load_sweep(args.sweep), args.data, args.out, args.max_steps, args.variants, args.mismatch,
+                        args.validation)
     job.out.mkdir(parents=True, exist_ok=True)
     with Console(job.out / LOG, header=" ".join(["python -m oceanloc", *sys.argv[1:]])) as console:
         run_sweep(job)
