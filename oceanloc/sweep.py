@@ -154,6 +154,10 @@ class SweepJob:
     runs: dict  # (variant, model) -> train.fit.prepare's run
     validation: Path | None = None  # the suite the sweep's validated variants choose checkpoints on
 
+    def chosen_on(self, variant: str) -> Path | None:
+        """The suite a variant chooses its best checkpoint on (None: the dataset's validation environment)."""
+        return self.validation if variant in self.sweep.validated else None
+
 
 def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: list[str] | None = None,
                   mismatch=None, validation=None) -> SweepJob:
@@ -184,11 +188,11 @@ def prepare_sweep(sweep: Sweep, data, out, max_steps: int | None = None, only: l
         raise ConfigError("--validation", str(validation), "a suite other than --mismatch's (checkpoints chosen on the "
                           "samples they are scored on)")
     checked = {v: c for v, c in check_configs(sweep, out).items() if not only or v in only}
-    chosen_on = {v: validation if v in sweep.validated else None for v in checked}
-    runs = {(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps, validation=chosen_on[v])
-            for v, (cfg, _) in checked.items() for m in sweep.models}
-    return SweepJob(sweep, Path(data), Path(out), max_steps, Path(mismatch) if mismatch else None, suite, ds,
-                    checked, runs, Path(validation) if validation is not None else None)
+    job = SweepJob(sweep, Path(data), Path(out), max_steps, Path(mismatch) if mismatch else None, suite, ds,
+                   checked, {}, Path(validation) if validation is not None else None)
+    job.runs.update({(v, m): prepare(cfg, m, data, Path(out) / v, None, max_steps, validation=job.chosen_on(v))
+                     for v, (cfg, _) in checked.items() for m in sweep.models})
+    return job
 
 
 def run_sweep(job: SweepJob) -> list[dict]:
@@ -207,7 +211,7 @@ def run_sweep(job: SweepJob) -> list[dict]:
                   file=sys.stderr, flush=True)
             t0 = time.perf_counter()
             code = fit_one(job.checked[variant][0], model, data, out / variant, None, job.max_steps, ranks=ranks_of(run),
-                           validation=job.validation if variant in job.sweep.validated else None)
+                           validation=job.chosen_on(variant))
             if code:
                 print(f"sweep: {variant} {model} failed (exit {code}); rerun to resume it", file=sys.stderr)
                 raise SystemExit(code)
