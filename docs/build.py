@@ -655,6 +655,22 @@ def batch_table() -> str:
     return "\n".join(out) + "\n" + source(rel)
 
 
+def mini_summary() -> str:
+    """What make mini trains: `python -m train summary --config mini --grid mini`, the command's own
+    table (paths relative to the checkout, so the page is the same on every clone)."""
+    from datagen.generation.plan import make_plan
+    from datagen.problem.grids import load_config
+    from train.config import load_train_config
+    from train.summary import summary
+    plan = make_plan(load_config("mini"))
+    text = summary(load_train_config("mini"), grid="mini", brief=True).replace(f"{ROOT}/", "")
+    c = plan.config
+    return (f"`configs/mini.yaml` plans {plan.n_envs:,} environments and "
+            f"{plan.n_envs * len(c.source_depths_m) * len(c.ranges_m):,} training samples; "
+            f"`python -m train summary --config mini --grid mini` says what each model trains on them:\n\n"
+            f"```\n{text}\n```\n")
+
+
 def sweep_cases_table(rel: str) -> str:
     """A sweep's runs case by case (its sweep.csv): what the cases' mean in scaling.csv averages over."""
     with open(ROOT / rel) as f:
@@ -686,7 +702,7 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table,
+             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "mini-summary": mini_summary,
              "recipe-depth-cases": lambda: sweep_cases_table("docs/mini/scaling/recipe-depth/sweep.csv"), "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
