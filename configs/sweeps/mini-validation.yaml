@@ -1,9 +1,8 @@
 # Checkpoint selection on many environments (issue 39): the step-2 models of the mini recipe
-# (configs/train/mini.yaml) at
-# the scaling sweep's b2 budgets, twice, the second variant choosing its best checkpoint on the
-# in-prior factor of a suite of its own (environments of the prior at continuous positions) instead of
-# Table 3's validation environment. The two train the same networks step for step, so their pair on
-# the scored suite (another seed) is the choice of checkpoint alone:
+# (configs/train/mini.yaml) at the scaling sweep's b2 budgets, twice, the second variant choosing its
+# best checkpoint on the in-prior factor of a suite of its own (environments of the prior at
+# continuous positions) instead of Table 3's validation environment. The two train the same networks
+# step for step, so their pair on the scored suite (another seed) is the choice of checkpoint alone:
 #   python -m datagen mismatch --config mini --out out/suite-validation --samples 2048 --seed 11 --factors in-prior
 #   python -m datagen mismatch --config mini --out out/suite-scaling --samples 8192 --seed 7 --factors in-prior
 #   python -m oceanloc sweep --sweep mini-validation --data out/mini/data --out out/validation --mismatch out/suite-scaling --validation out/suite-validation
