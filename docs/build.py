@@ -598,6 +598,7 @@ def scaling_tables(rel: str) -> str:
 TARGET_CURVES = (("docs/mini/scaling", "whole records, one-hot, argmax; Zen 3", ("ResNet50-1", "ResNet50-2-2-R")),
                  ("docs/mini/scaling/recipe", "chapters, soft range labels, median; Zen 5", ("ResNet50-1", "ResNet50-2-2-R")),
                  ("docs/mini/scaling/depth", "whole records, argmax; Zen 4", ("ResNet50-2-2-D",)),
+                 ("docs/mini/scaling/recipe-depth", "chapters, median; Zen 3", ("ResNet50-2-2-D",)),
                  ("docs/mini/scaling/cascade", "whole records, argmax; Zen 4", ("cascade",)),
                  ("docs/mini/scaling/cascade-zen3", "whole records, argmax; Zen 3", ("cascade",)))
 
