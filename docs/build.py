@@ -173,10 +173,11 @@ def stream_table() -> str:
     return "\n".join(out) + "\n" + source(rel, f", {d['cpu']}, one core, {d['date'][:10]}, `{d['command']}`")
 
 
-def paired_table(rel: str) -> str:
+def paired_table(rel: str, against=None) -> str:
+    """A sweep's paired.json as a table; with `against`, only the pairs against that variant."""
     d = read_json(rel)
     out = ["| model | variant | against | metric | value | against's | difference (95 %) |", "|---|---|---|---|---|---|---|"]
-    for p in d["rows"]:
+    for p in (r for r in d["rows"] if against is None or r["against"] == against):
         lo, hi = p["ci95"]
         out.append(f"| {p['model']} | {p['variant']} | {p['against']} | {p['metric']} | {p['value']:.3g} | {p['before']:.3g} | "
                    f"{p['difference']:+.3g} ({lo:+.3g} to {hi:+.3g}) |")
@@ -685,6 +686,23 @@ def sweep_cases_table(rel: str) -> str:
     return "\n".join(out) + "\n" + source(rel)
 
 
+def validation_tables() -> str:
+    """configs/sweeps/mini-validation.yaml: where each twin's best checkpoint fell, and the pair on
+    the scored suite (the choice of checkpoint alone)."""
+    rel = "docs/mini/validation"
+    with open(ROOT / rel / "sweep.csv") as f:
+        rows = list(csv.DictReader(f))
+    out = ["| variant | model | steps | chosen on | best checkpoint's step | in-prior suite (seed 7) | metric |",
+           "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        on = f"the suite {r['chosen_on']}..." if r.get("chosen_on") else "Table 3's validation environment"
+        out.append(f"| {r['variant']} | {r['model']} | {int(r['steps']):,} | {on} | {int(r['best_step']):,} | "
+                   f"{float(r['mm:in-prior']):.3g} | {r['test']} |")
+    return ("\n".join(out) + "\n" + source(f"{rel}/sweep.csv") + "\nPaired on the scored suite (`suite` minus "
+            "`environment`: < 0 where choosing on the suite gave the better network):\n\n"
+            + paired_table(f"{rel}/paired.json", against="environment"))
+
+
 def replicas_profiles() -> str:
     rel = "bench/results/replicas.json"
     d = read_json(rel)
@@ -703,7 +721,7 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "mini-summary": mini_summary,
+             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "validation": validation_tables, "mini-summary": mini_summary,
              "recipe-depth-cases": lambda: sweep_cases_table("docs/mini/scaling/recipe-depth/sweep.csv"), "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
