@@ -703,6 +703,25 @@ def validation_tables() -> str:
             + paired_table(f"{rel}/paired.json", against="environment"))
 
 
+def track_oracle_table() -> str:
+    """bench/track_oracle.py: the adiabatic track against pykrak's coupled modes, wedge by wedge."""
+    rel = "bench/results/track_oracle.json"
+    d = read_json(rel)
+    by_wedge = {}
+    for r in d["rows"]:
+        by_wedge.setdefault(tuple(r["wedge_m"]), {})[r["freq_hz"]] = r
+    freqs = sorted({r["freq_hz"] for r in d["rows"]})
+    cell = lambda r: f"{r['correlation']:.5f}, {100 * r['relative_difference']:.1f} %, {r['median_abs_dtl_db']:.2f} dB"
+    out = ["| wedge (from the receiver) | slope | " + " | ".join(f"{f:g} Hz: correlation, relative difference, "
+                                                                 f"median \\|dTL\\|" for f in freqs) + " |",
+           "|---|---|" + "---|" * len(freqs)]
+    for (z0, z1, length), by_f in by_wedge.items():
+        slope = next(iter(by_f.values()))["slope_deg"]
+        out.append(f"| {z0:g} to {z1:g} m over {length / 1e3:g} km | {slope:.2f} deg | "
+                   + " | ".join(cell(by_f[f]) for f in freqs) + " |")
+    return "\n".join(out) + "\n" + source(rel, f", node and step spacing {d['node_step_m']:g} m")
+
+
 def replicas_profiles() -> str:
     rel = "bench/results/replicas.json"
     d = read_json(rel)
@@ -721,7 +740,7 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "validation": validation_tables, "mini-summary": mini_summary,
+             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "track-oracle": track_oracle_table, "validation": validation_tables, "mini-summary": mini_summary,
              "recipe-depth-cases": lambda: sweep_cases_table("docs/mini/scaling/recipe-depth/sweep.csv"), "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
