@@ -535,7 +535,8 @@ def baselines_reading() -> str:
     d = read_json(rel)
     one, paper, foc = d["one_sample_s"], d["paper_s_per_sample"], d["mfp_focalized"]
     net, grid = one["cascade_torch_one_route"], one["mfp_exhaustive_paper_grid_formula"]
-    freqs = 101  # a replica's features: 101 float32 magnitudes
+    from datagen.problem.grids import FREQS_HZ
+    freqs = len(FREQS_HZ)  # a replica's features: one float32 magnitude per frequency
     phi = [r["phi"] for r in foc["runs"]]
     return (f"One sample of the full-size cascade costs what the paper reports ({net:.3g} s against "
             f"{paper['networks_one_i7_core']:g} s), and the exhaustive search over the paper's grid, even with every "
