@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from physics_checks import field_agreement  # noqa: E402
 from pykrak_oracle import coupled_field  # noqa: E402
 
 from datagen.physics.environment import BASELINE  # noqa: E402
@@ -25,16 +26,6 @@ from datagen.physics.track import Track, track_pressure  # noqa: E402
 #: (receiver-end water depth m, far-end depth m, length of the slope m); flat beyond it, 10 km in all
 WEDGES = ((68.0, 73.0, 10000.0), (68.0, 73.0, 2000.0), (60.0, 80.0, 2000.0), (50.0, 90.0, 1000.0))
 STEP_M = 50.0  # node spacing of both codes (stair steps for pykrak)
-
-
-def compare(pa, pc) -> dict:
-    a, c = pa.ravel(), pc.ravel()
-    g = np.vdot(c, a) / np.vdot(c, c)
-    tl = np.abs(20 * np.log10(np.abs(a) / np.abs(c)))
-    return {"correlation": float(abs(np.vdot(c, a)) / np.linalg.norm(a) / np.linalg.norm(c)),
-            "relative_difference": float(np.linalg.norm(a - g * c) / np.linalg.norm(a)),
-            "factor": [float(g.real), float(g.imag)], "median_abs_dtl_db": float(np.median(tl)),
-            "p90_abs_dtl_db": float(np.percentile(tl, 90))}
 
 
 def main() -> int:
@@ -48,7 +39,7 @@ def main() -> int:
             pa = track_pressure(Track(tuple(nodes), tuple(envs)), [f], sources, ranges)[..., 0]
             pc = coupled_field(envs, nodes, f, zr, sources, ranges)
             row = {"wedge_m": [d0, d1, length], "slope_deg": float(np.degrees(np.arctan((d1 - d0) / length))),
-                   "freq_hz": f, **compare(pa, pc)}
+                   "freq_hz": f, **field_agreement(pa, pc)}
             rows.append(row)
             print(f"{d0:g}->{d1:g} m over {length / 1e3:g} km ({row['slope_deg']:.2f} deg), {f:g} Hz: correlation "
                   f"{row['correlation']:.5f}, relative difference {row['relative_difference']:.3f}, |dTL| median "

@@ -2,73 +2,19 @@
 import numpy as np
 import pytest
 from scipy.integrate import simpson
-from scipy.optimize import brentq
 
+import physics_checks as pc  # pytest puts tests/ on sys.path: no __init__.py here
 from datagen.physics import modes
-from datagen.physics.environment import BASELINE, Environment
+from datagen.physics.environment import BASELINE
 
-FREQS = np.array([100.0, 137.0, 200.0])
-
-
-def lossless(env: Environment) -> Environment:
-    return env.replace(water_attenuation_db_wl=0.0, sediment_attenuation_db_wl=0.0, basement_attenuation_db_wl=0.0)
+GRADIENT_ENVS = pc.GRADIENT_ENVS
 
 
-def characteristic(k, f, env):
-    """u(0) of the solution that decays in the basement, shot upward with closed-form
-    cos/sin through isovelocity sediment and water (complex vertical wavenumbers)."""
-    w = 2 * np.pi * f
-    c_w = env.ssp[0][1]
-    gamma = np.sqrt(k * k - (w / env.basement_speed_m_s) ** 2 + 0j)
-    u, du = 1.0 + 0j, -gamma * env.sediment_density_g_cm3 / env.basement_density_g_cm3
-    for c, h, rho_ratio in ((env.sediment_speed_m_s, env.sediment_thickness_m, env.water_density_g_cm3 / env.sediment_density_g_cm3),
-                            (c_w, env.water_depth_m, None)):
-        kz = np.sqrt((w / c) ** 2 - k * k + 0j)
-        sinc = np.sinc(kz * h / np.pi) * h  # sin(kz h) / kz
-        u, du = u * np.cos(kz * h) - du * sinc, u * kz * np.sin(kz * h) + du * np.cos(kz * h)
-        if rho_ratio is not None:
-            du = du * rho_ratio
-    return u.real
-
-
-def reference_roots(env, f, n=40000):
-    w = 2 * np.pi * f
-    k_lo = np.sqrt(modes.CUTOFF_MARGIN) * w / env.basement_speed_m_s
-    k_hi = w / min(env.ssp[0][1], env.sediment_speed_m_s)
-    ks = np.linspace(k_lo, k_hi, n)
-    F = characteristic(ks, f, env)
-    idx = np.nonzero(np.sign(F[:-1]) * np.sign(F[1:]) < 0)[0]
-    roots = [brentq(characteristic, ks[i], ks[i + 1], args=(f, env), xtol=1e-15, rtol=1e-15) for i in idx]
-    return np.sort(roots)[::-1]
-
-
-def random_envs(n, seed):
-    rng = np.random.default_rng(seed)
-    for _ in range(n):
-        yield BASELINE.replace(
-            water_depth_m=rng.uniform(68, 73), sediment_thickness_m=rng.uniform(2, 30),
-            sediment_speed_m_s=rng.uniform(1550, 1650), sediment_density_g_cm3=rng.uniform(1.55, 1.7),
-            basement_speed_m_s=rng.uniform(1650, 1890))
-
-
-@pytest.mark.parametrize("env", list(random_envs(12, seed=1)) + [BASELINE])
+@pytest.mark.parametrize("env", pc.dispersion_environments())
 def test_count_and_wavenumbers_match_an_independent_dispersion_relation(env):
-    env = lossless(env)
-    m = modes.solve(env, FREQS)
-    for i, f in enumerate(FREQS):
-        ref = reference_roots(env, f)
-        assert m.count[i] == len(ref), f"{f} Hz: {m.count[i]} modes, dispersion relation has {len(ref)}"
-        k = m.k[i, : m.count[i]]
-        assert np.all(k.imag == 0)
-        np.testing.assert_allclose(k.real, ref, rtol=1e-11)
-
-
-GRADIENT_ENVS = {
-    "thermocline": BASELINE.replace(ssp=((0, 1520.0), (15, 1520.0), (35, 1480.0), (70, 1478.0))),
-    "mid-water minimum": BASELINE.replace(ssp=((0, 1500.0), (30, 1478.0), (70, 1500.0))),
-    "slow sediment": BASELINE.replace(sediment_speed_m_s=1460.0, basement_speed_m_s=1700.0),
-    "ssp deeper than the water": BASELINE.replace(ssp=((0, 1490.0), (50, 1482.0), (90, 1470.0))),
-}
+    for f, (count, ref_count, rel, real) in zip(pc.DISPERSION_FREQS_HZ, pc.dispersion_agreement(env)):
+        assert count == ref_count, f"{f} Hz: {count} modes, dispersion relation has {ref_count}"
+        assert real and rel <= pc.DISPERSION_K_RTOL, (f, rel)
 
 
 @pytest.mark.parametrize("name", GRADIENT_ENVS)
@@ -76,7 +22,7 @@ def test_modes_are_orthonormal(name):
     """integral(phi_m phi_n / rho dz) = delta_mn over water, sediment and the basement tail:
     checks the shapes of both sweeps, their matching and the normalization. Lossless: KRAKEN's
     halfspace condition Re sqrt(k^2 - omega^2/c~^2) makes lossy modes orthogonal only to ~1e-5."""
-    env = lossless(GRADIENT_ENVS[name])
+    env = pc.lossless(GRADIENT_ENVS[name])
     m = modes.solve(env, [150.0])
     n = m.count[0]
     assert n >= 5
@@ -94,13 +40,8 @@ def test_modes_are_orthonormal(name):
 
 
 @pytest.mark.parametrize("name", GRADIENT_ENVS)
-def test_magnus_sublayers_are_converged(name, monkeypatch):
-    env = GRADIENT_ENVS[name]
-    k = modes.solve(env, FREQS).k
-    monkeypatch.setattr(modes, "MAGNUS_PER_WAVELENGTH", 4 * modes.MAGNUS_PER_WAVELENGTH)
-    fine = modes.solve(env, FREQS)
-    assert fine.k.shape == k.shape
-    np.testing.assert_allclose(k, fine.k, rtol=1e-7)  # 100x below the 1e-5 budget
+def test_magnus_sublayers_are_converged(name):
+    assert np.max(pc.sublayer_refinement(GRADIENT_ENVS[name], 4)) <= pc.SUBLAYER_4X_RTOL
 
 
 def test_mode_count_grows_with_frequency_and_phase_speeds_are_trapped():

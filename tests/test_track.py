@@ -8,48 +8,24 @@ import numpy as np
 import pytest
 import yaml
 
+import physics_checks as pc  # pytest puts tests/ on sys.path: no __init__.py here
 from datagen.common.errors import ConfigError
-from datagen.physics import field, modes
+from datagen.physics import field
 from datagen.physics.environment import BASELINE
 from datagen.physics.track import Track, interpolate, load_environment, solve_track, track_pressure
 
 ROOT = Path(__file__).resolve().parent.parent
-FREQS = np.arange(100.0, 201.0, 10.0)
-DEPTHS = np.arange(2.0, 61.0, 4.0)
-RANGES = np.arange(1000.0, 20001.0, 250.0)
-
-
-def wedge(d0, d1, length, step=None, far=20000.0):
-    """Water depth d0 at the receiver to d1 at `length`, flat beyond; nodes only at the corners, or every `step`."""
-    r = np.array([0.0, length, far]) if step is None else np.arange(0.0, far + 1, step)
-    return Track(tuple(r), tuple(BASELINE.replace(water_depth_m=d0 + (d1 - d0) * min(x, length) / length) for x in r))
+wedge = pc.wedge
 
 
 def test_a_range_independent_track_is_todays_field():
-    env = BASELINE.replace(ssp=((0, 1520.0), (15, 1520.0), (35, 1480.0), (70, 1478.0)))
-    ref = field.pressure(env, FREQS, DEPTHS, RANGES)
     for nodes in ((0.0,), (0.0, 3000.0, 3100.0, 15000.0)):
-        p = track_pressure(Track(nodes, (env,) * len(nodes)), FREQS, DEPTHS, RANGES)
-        assert p.dtype == np.complex64 and p.shape == ref.shape
-        # round-off: the phase sums over segments in float64, the output is complex64
-        assert np.max(np.abs(p - ref)) / np.max(np.abs(ref)) < 5e-7
+        assert pc.uniform_track_difference(nodes) < pc.UNIFORM_TRACK_RTOL
 
 
 def test_the_field_is_the_adiabatic_sum_written_out():
     """One point by hand: K_m = trapezoids of k_m over the nodes, the shapes linear between nodes."""
-    tr = Track((0.0, 2000.0, 6000.0), (BASELINE, BASELINE.replace(water_depth_m=72.0),
-                                        BASELINE.replace(water_depth_m=69.0, sediment_speed_m_s=1580.0)))
-    f, zs, r = 150.0, 20.0, 4500.0
-    m = [modes.solve(e, [f]) for e in tr.envs]
-    n = min(int(x.count[0]) for x in m)
-    k = [x.k[0, :n] for x in m]
-    t = (r - 2000.0) / 4000.0
-    kr = (1 - t) * k[1] + t * k[2]
-    big_k = 0.5 * (k[0] + k[1]) * 2000.0 + 0.5 * (k[1] + kr) * (r - 2000.0)
-    phi_s = (1 - t) * m[1].shapes([zs])[0, :n, 0] + t * m[2].shapes([zs])[0, :n, 0]
-    phi_r = m[0].shapes([BASELINE.receiver_depth_m])[0, :n, 0]
-    ref = field.KRAKEN_FIELD_FACTOR * np.sum(phi_r * phi_s * np.exp(-1j * big_k) / np.sqrt(big_k))
-    np.testing.assert_allclose(track_pressure(tr, [f], [zs], [r])[0, 0, 0], ref, rtol=1e-5)
+    assert pc.hand_written_difference() < pc.HAND_WRITTEN_RTOL
 
 
 def test_a_mode_cut_off_on_the_path_carries_nothing_past_it():
@@ -68,16 +44,10 @@ def test_a_mode_cut_off_on_the_path_carries_nothing_past_it():
 def test_nodes_converge_and_refined_meets_the_stated_rule():
     """The rule (MAX_RANGE_STEP_M, MAX_DEPTH_STEP_M, MAX_RELATIVE_STEP) against nodes 4x as dense,
     on a 5 m rise over 2 km (steeper than the paper's 68-73 m over the track)."""
-    coarse = wedge(70.0, 65.0, 2000.0)
-    tr = coarse.refined()
-    d = np.diff(tr.water_depth_m(np.asarray(tr.ranges_m)))
-    assert np.all(np.abs(d) <= 0.25 + 1e-12) and np.max(np.diff(tr.ranges_m)[:20]) <= 100.0
-    assert len(tr.ranges_m) < 40  # the flat far part stays one segment
-    fine = coarse.refined(25.0, 0.0625)
-    p, ref = (track_pressure(t, FREQS, DEPTHS, RANGES) for t in (tr, fine))
-    assert np.linalg.norm(p - ref) / np.linalg.norm(ref) < 1e-3
-    tl = np.abs(20 * np.log10(np.abs(p) / np.abs(ref)))
-    assert np.percentile(tl, 99) < 0.05  # dB
+    r = pc.node_rule()
+    assert r["max_depth_step_m"] <= 0.25 + 1e-12 and r["max_range_step_m_on_the_slope"] <= 100.0
+    assert r["nodes"] < 40  # the flat far part stays one segment
+    assert r["relative_difference"] < pc.NODE_RULE_RTOL and r["p99_abs_dtl_db"] < pc.NODE_RULE_P99_DB
 
 
 def test_interpolate_is_linear_in_every_parameter_and_the_ssp():
@@ -101,12 +71,9 @@ def test_pykrak_coupled_modes_agree_on_a_gentle_slope():
     envs = [BASELINE.replace(water_depth_m=68.0 + 5.0 * x / 1e4) for x in nodes]
     zs, r = np.array([10.0, 30.0, 50.0]), np.arange(1000.0, 10001.0, 50.0)
     for f in (100.0, 200.0):
-        pa = track_pressure(Track(tuple(nodes), tuple(envs)), [f], zs, r)[..., 0].astype(complex).ravel()
-        pc = po.coupled_field(envs, nodes, f, envs[0].receiver_depth_m, zs, r).ravel()
-        g = np.vdot(pc, pa) / np.vdot(pc, pc)
-        corr = abs(np.vdot(pc, pa)) / np.linalg.norm(pa) / np.linalg.norm(pc)
-        rel = np.linalg.norm(pa - g * pc) / np.linalg.norm(pa)
-        tl = np.median(np.abs(20 * np.log10(np.abs(pa) / np.abs(pc))))
+        a = pc.field_agreement(track_pressure(Track(tuple(nodes), tuple(envs)), [f], zs, r)[..., 0],
+                               po.coupled_field(envs, nodes, f, envs[0].receiver_depth_m, zs, r))
+        corr, rel, tl = a["correlation"], a["relative_difference"], a["median_abs_dtl_db"]
         print(f"\n{f:g} Hz: correlation {corr:.6f}, relative difference {rel:.4f}, median |dTL| {tl:.3f} dB")
         assert corr >= 0.9995 and rel <= 0.025 and tl <= 0.3
 
