@@ -723,6 +723,84 @@ def track_oracle_table() -> str:
     return "\n".join(out) + "\n" + source(rel, f", node and step spacing {d['node_step_m']:g} m")
 
 
+PHYSICS = "bench/results/physics_checks.json"
+
+
+def physics_oracle() -> str:
+    """bench/physics_checks.py: the engine against pykrak run converged, KRAKEN's model."""
+    d = read_json(PHYSICS)
+    k = d["kraken"]
+    m, tl = k["modes"], k["tl"]
+    freqs = ", ".join(f"{f:g}" for f in tl["freqs_hz"])
+    counts = "equal" if not m["counts_differing"] else f"{m['counts_differing']} of {m['counts']} differ"
+    return "\n".join([
+        f"| check ({m['environments']} environments: 120 random inside Table 2, the baseline, 4 non-isovelocity SSPs, "
+        "3 of `configs/paper-ssp.yaml`'s drawn profiles) | bound | measured |", "|---|---|---|",
+        f"| mode count at {freqs} Hz and one random frequency | equal | {counts} ({m['modes']:,} modes) |",
+        f"| max \\|k - k_ref\\| / \\|k_ref\\| (real part alone: {sci(m['max_rel_k_real'])}) | {sci(m['k_rel_bound'])} | "
+        f"{sci(m['max_rel_k'])} |",
+        f"| \\|TL - TL_ref\\| over {tl['depths']} depths x {tl['ranges']} ranges at {freqs} Hz: 99th / 99.9th percentile "
+        f"| {tl['p99_bound_db']:g} dB | {tl['p99_db']:.2g} / {tl['p999_db']:.2g} dB |",
+        "", f"The oracle itself moves by {sci(k['oracle_160_vs_320_max_rel_k'])} between 160 and 320 points per wavelength."]
+    ) + "\n" + source(PHYSICS, f", pykrak {k['pykrak']}, {d['date'][:10]}")
+
+
+def physics_engine() -> str:
+    """bench/physics_checks.py: the engine against a closed-form dispersion relation and its own finer sublayers."""
+    d = read_json(PHYSICS)
+    disp, g, drawn = d["dispersion"], d["sublayers"]["gradient_4x"], d["sublayers"]["drawn_16x"]
+    hz = lambda fs: ", ".join(f"{f:g}" for f in fs)  # noqa: E731
+    return "\n".join([
+        "| check | bound | measured |", "|---|---|---|",
+        f"| a closed-form three-medium dispersion relation: {disp['environments']} lossless isovelocity Table 2 seabeds "
+        f"x {hz(disp['freqs_hz'])} Hz ({disp['modes']} modes) | counts equal, k to {sci(disp['rel_k_bound'])} | "
+        f"{disp['counts_equal']} of {disp['counts']} counts equal, max \\|dk\\| / k {sci(disp['max_rel_k'])} |",
+        f"| {d['sublayers']['per_wavelength']} Magnus sublayers per wavelength against 4x as many: {len(g['columns'])} "
+        f"refracting columns x {hz(g['freqs_hz'])} Hz ({g['modes']} modes) | {sci(g['rel_k_bound'])} | "
+        f"max \\|dk\\| / \\|k\\| {sci(g['max_rel_k'])} |",
+        f"| against 16x as many: {drawn['profiles']} drawn profiles of `configs/paper-ssp.yaml` x {drawn['freqs']} "
+        f"frequencies ({drawn['modes']:,} modes) | | max {sci(drawn['max_rel_k'])}, median {sci(drawn['median_rel_k'])} |"]
+    ) + "\n" + source(PHYSICS, f", {d['date'][:10]}")
+
+
+def mode_counts() -> str:
+    """bench/mode_counts.py: the engine's mode counts against a Sturm count of a discretized problem."""
+    rel = "bench/results/mode_counts.json"
+    d = read_json(rel)
+    clean = not (d["unresolved"] or d["nan_samples"] or d["zero_samples"])
+    verdict = ("no unresolved mismatch, no NaN and no all-zero sample" if clean else
+               f"{len(d['unresolved'])} unresolved mismatches, {d['nan_samples']} NaN and {d['zero_samples']} all-zero samples")
+    ppw = d["points_per_wavelength"]
+    return (f"Over {d['environments']:,} environments ({d['refracting']:,} with a refracting SSP) x "
+            f"{d['env_frequencies'] // d['environments']} frequencies, {d['env_frequencies']:,} counts and "
+            f"{d['modes_total']:,} modes: **{verdict}**. Of the {d['count_mismatches']} mismatches at {ppw} points per "
+            f"wavelength, {d['mismatches_resolved_by_a_finer_mesh']} vanish at {4 * ppw} (the discretized count moving, "
+            f"not the engine) and {d['ties_at_the_margin']} are ties at the margin.\n" + source(rel, f", seed {d['seed']}"))
+
+
+def physics_track() -> str:
+    """bench/physics_checks.py: the adiabatic track against today's field, by hand and against denser nodes."""
+    d = read_json(PHYSICS)
+    tr, b = d["track"], d["track"]["bounds"]
+    rule, (z0, z1, length) = tr["node_rule"], tr["wedge_m"]
+    grid = f"{tr['freqs']} frequencies x {tr['depths']} depths x {tr['ranges']} ranges"
+    uniform = max(u["max_relative_difference"] for u in tr["uniform"])
+    conv = tr["convergence"]
+    spacings = ", ".join(f"{c['spacing_m']:g}" for c in conv)
+    return "\n".join([
+        "| check | bound | measured |", "|---|---|---|",
+        f"| a range-independent track ({' and '.join(str(u['nodes']) for u in tr['uniform'])} nodes) against today's "
+        f"field | {sci(b['uniform_relative'])} | max relative difference {sci(uniform)} (complex64 round-off) |",
+        f"| one point written out by hand (three nodes, trapezoids, shapes linear in range) | {sci(b['hand_written_relative'])} "
+        f"| relative {sci(tr['hand_written_relative_difference'])} |",
+        f"| the node rule ({rule['nodes']} nodes) against nodes 4x as dense, {z0:g} to {z1:g} m over {length / 1e3:g} km, "
+        f"{grid} | relative {sci(b['node_rule_relative'])}, 99th percentile \\|dTL\\| {b['node_rule_p99_db']:g} dB | "
+        f"relative {sci(rule['relative_difference'])}, 99th percentile \\|dTL\\| {rule['p99_abs_dtl_db']:.2g} dB |",
+        f"| node convergence, same wedge: {spacings} m spacing against "
+        f"{tr['convergence_reference_m']:g} m | | relative {', '.join(sci(c['relative_difference']) for c in conv)} |"]
+    ) + "\n" + source(PHYSICS, f", {d['date'][:10]}")
+
+
 def replicas_profiles() -> str:
     rel = "bench/results/replicas.json"
     d = read_json(rel)
@@ -741,7 +819,7 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "track-oracle": track_oracle_table, "validation": validation_tables, "mini-summary": mini_summary,
+             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "track-oracle": track_oracle_table, "physics-oracle": physics_oracle, "physics-engine": physics_engine, "physics-track": physics_track, "mode-counts": mode_counts, "validation": validation_tables, "mini-summary": mini_summary,
              "recipe-depth-cases": lambda: sweep_cases_table("docs/mini/scaling/recipe-depth/sweep.csv"), "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
