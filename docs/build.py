@@ -674,6 +674,34 @@ def mini_summary() -> str:
             f"```\n{text}\n```\n")
 
 
+def paper_plan() -> str:
+    """`python -m datagen plan --config configs/paper.yaml`: the command's own report."""
+    from datagen.generation.plan import make_plan, report
+    from datagen.problem.grids import load_config
+    text = report(make_plan(load_config("paper"))).replace(f"{ROOT}/", "")  # the same page on every clone
+    return f"```\n{text}\n```\n"
+
+
+def strides_price() -> str:
+    """bench/train.py's stride arms: what conv1 stride 1 would cost."""
+    rel = "bench/results/train.json"
+    d = read_json(rel)["model"]
+    arms = {a["strides"][0]: a for name, a in d["arms"].items() if name.startswith("fp32")}
+    return (f"Conv1 stride 1 would double the arithmetic ({arms[1]['forward_macs_per_sample'] / 1e6:.0f} against "
+            f"{arms[2]['forward_macs_per_sample'] / 1e6:.0f} MMAC per sample forward) and train "
+            f"{d['strides_speedup']['fp32']:g}x slower in fp32 (`bench/train.py`, {d['cpu']}) for a network that "
+            "average-pools position away at the end anyway.\n" + source(rel, f", {d['date'][:10]}"))
+
+
+def baselines_note() -> str:
+    """The baselines table's pass that recomputes features, per call, and infer.json's later cascade arms."""
+    d, later = read_json("bench/results/baselines.json"), read_json("bench/results/infer.json")["baselines"]["one_sample_s"]
+    return (f"(The recomputing pass takes {d['batched']['mfp_pass_tiny']['seconds_per_call']:.3g} s for the "
+            f"{d['batched']['batch']}. `bench/results/infer.json`'s `baselines` holds a later run of the cascade arms "
+            f"alone, without `--replicas`, in the cascade benchmark's run above: one route "
+            f"{later['cascade_torch_one_route']:.2g} s, as routed {later['cascade_torch']:.3g} s; the table is this run's.)\n")
+
+
 def sweep_cases_table(rel: str) -> str:
     """A sweep's runs case by case (its sweep.csv): what the cases' mean in scaling.csv averages over."""
     with open(ROOT / rel) as f:
@@ -819,7 +847,7 @@ RENDERERS = {"baselines": baselines_tables, "infer": infer_table, "train-step": 
              "ssp-fp32": lambda: ssp_tables("docs/mini/ssp/fp32/profiles.json"),
              "ssp-strength": lambda: ssp_strength_table("docs/mini/ssp/profiles.json"),
              "replicas-profiles": replicas_profiles,
-             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "track-oracle": track_oracle_table, "physics-oracle": physics_oracle, "physics-engine": physics_engine, "physics-track": physics_track, "mode-counts": mode_counts, "validation": validation_tables, "mini-summary": mini_summary,
+             **{region: (lambda region=region: scaling_recipe_table(region)) for region in RECIPE_CURVES}, "scaling-targets": scaling_targets, "mini-batch": batch_table, "loader": loader_table, "track-oracle": track_oracle_table, "physics-oracle": physics_oracle, "physics-engine": physics_engine, "physics-track": physics_track, "mode-counts": mode_counts, "paper-plan": paper_plan, "baselines-note": baselines_note, "strides": strides_price, "validation": validation_tables, "mini-summary": mini_summary,
              "recipe-depth-cases": lambda: sweep_cases_table("docs/mini/scaling/recipe-depth/sweep.csv"), "train-all": train_all_line, "baselines-reading": baselines_reading, "infer-reading": infer_reading,
              **{"scaling" + rel.removeprefix("docs/mini/scaling").replace("/", "-"): (lambda rel=rel: scaling_tables(rel))
                 for rel in ("docs/mini/scaling", "docs/mini/scaling/depth", "docs/mini/scaling/cascade",
