@@ -1,7 +1,10 @@
 """Replica job of one environment, this project's engine against pykrak, on one core.
 
 The job: modes at 101 frequencies, the field at 30 source depths x 191 ranges, float16 features
-(Eqs. 2-4). pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of
+(Eqs. 2-4) of every sample. The engine keeps its field frequency first, as its modal sum makes it,
+and takes |p| and the features from it in one pass (features_frequency_major); pykrak's field is
+made frequency last, its |p| taken by numpy, and featurized by `features`. Both give the same
+features of their fields; the split reports modes + field apart from |p| + features. pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of
 20 points per wavelength, as the paper's KRAKEN did. Both run in this process, pinned to one core
 with single-threaded BLAS, after a warm-up (numba compile), alternating environment by environment
 over a seeded sample of the Table 2 grid.
@@ -49,9 +52,9 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]  # datagen, and the oracle wrapp
 import pykrak_oracle as po  # noqa: E402
 from machine import cpu_model, git  # noqa: E402  (bench/machine.py)
 
-from datagen.physics.field import magnitudes_from_modes
+from datagen.physics.field import modal_sum
 from datagen.physics.modes import solve
-from datagen.problem.features import features
+from datagen.problem.features import features, features_frequency_major
 from datagen.problem.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config
 
 RESULT = ROOT / "bench" / "results" / "replicas.json"
@@ -59,12 +62,17 @@ SEED = 2019
 BLOCK = 4  # environments a job runs before the other takes over
 
 
-def engine_spectra(env, freqs_hz, depths_m, ranges_m):
-    """Modes and |p| as samples (Z, R, F), the engine's replica path (no complex field kept)."""
-    return magnitudes_from_modes(solve(env, freqs_hz), depths_m, ranges_m)
+def engine_field(env, freqs_hz, depths_m, ranges_m):
+    """Modes and the field (F, Z, R), frequency first as the engine's modal sum makes it."""
+    return modal_sum(solve(env, freqs_hz), depths_m, ranges_m)
 
 
-def pykrak_spectra(env, freqs_hz, depths_m, ranges_m):
+def engine_features(p):
+    """|p| and Eqs. 2-4 in one pass over the frequency-first field (Z, R, F) float16."""
+    return features_frequency_major(p, dtype=np.float16)
+
+
+def pykrak_field(env, freqs_hz, depths_m, ranges_m):
     """pykrak's modes and field per frequency, then |p| as samples (Z, R, F)."""
     penv, layers = po.environment_env(env), env.layers()
     p = np.stack([po.field_of(po.modes_of(penv, layers, f, po.KRAKEN_DEFAULT_PPW), f, depths_m,
@@ -72,12 +80,21 @@ def pykrak_spectra(env, freqs_hz, depths_m, ranges_m):
     return np.ascontiguousarray(np.abs(np.moveaxis(p, 0, -1)), dtype=np.float32)
 
 
-def timed_job(spectra, env):
+def pykrak_features(a):
+    return features(a, dtype=np.float16)
+
+
+#: job -> (modes and field, the float16 features of every sample)
+JOBS = {"engine": (engine_field, engine_features), "pykrak": (pykrak_field, pykrak_features)}
+
+
+def timed_job(job, env):
     """(seconds for modes + field, seconds for the float16 features) of one environment."""
+    field, featurize = JOBS[job]
     t0 = time.perf_counter()
-    a = spectra(env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
+    a = field(env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
     t1 = time.perf_counter()
-    q = features(a, dtype=np.float16)
+    q = featurize(a)
     t2 = time.perf_counter()
     assert q.shape == (SOURCE_DEPTHS_M.size, RANGES_M.size, FREQS_HZ.size) and np.isfinite(q).all()
     return t1 - t0, t2 - t1
@@ -115,7 +132,7 @@ def profile_arm(indices) -> dict:
     for i in indices:
         for name, grid in grids.items():
             env = grid.environment(int(i))
-            ms[name].append(1e3 * sum(timed_job(engine_spectra, env)))
+            ms[name].append(1e3 * sum(timed_job("engine", env)))
             modes[name].append(int(solve(env, [200.0]).count[0]))
     ratio = np.array(ms["drawn"]) / np.array(ms["isovelocity"])
     return {"envs": len(indices), **{f"{k}_ms_per_env_core": round(float(np.median(v)), 2) for k, v in ms.items()},
@@ -159,17 +176,16 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(SEED)
     indices = rng.choice(len(grid), n_envs + 1, replace=False)
     envs = [grid.environment(int(i)) for i in indices]
-    fields = {"engine": engine_spectra, "pykrak": pykrak_spectra}
     po.warm_up(envs[0])  # pykrak's numba compile, including paths a first environment may not take
-    for field in fields.values():  # warm-up: caches, first-touch allocations
-        timed_job(field, envs[0])
+    for job in JOBS:  # warm-up: caches, first-touch allocations
+        timed_job(job, envs[0])
 
     # per environment and job: (modes + field, features) seconds; jobs alternate block by block so
     # drift hits both
-    sec = {name: [] for name in fields}
+    sec = {job: [] for job in JOBS}
     for b in range(1, len(envs), BLOCK):
-        for name, field in fields.items():
-            sec[name] += [timed_job(field, env) for env in envs[b:b + BLOCK]]
+        for job in JOBS:
+            sec[job] += [timed_job(job, env) for env in envs[b:b + BLOCK]]
     track = track_arm(envs[1:1 + max(1, 1 if args.quick else args.tracks)])
     profiles = profile_arm(indices[1:])
     focalized = focalized_arm(grid, envs[1:])
@@ -185,7 +201,8 @@ def main(argv=None) -> int:
         "pykrak_ms_mean": round(float(total["pykrak"].mean()), 2),
         "engine_field_ms": round(float(np.median(ms["engine"][:, 0])), 2),
         "pykrak_field_ms": round(float(np.median(ms["pykrak"][:, 0])), 2),
-        "features_ms": round(float(np.median(np.r_[ms["engine"][:, 1], ms["pykrak"][:, 1]])), 2),
+        "engine_features_ms": round(float(np.median(ms["engine"][:, 1])), 2),
+        "pykrak_features_ms": round(float(np.median(ms["pykrak"][:, 1])), 2),
         "track": track,
         "profiles": profiles,
         "focalized": focalized,

@@ -216,9 +216,10 @@ def replicas_table() -> str:
     t, p, f = d["track"], d["profiles"], d["focalized"]
     out = ["| measure | this engine | target |", "|---|---|---|",
            f"| one environment's replicas, ms of one core | {d['engine_ms_per_env_core']:g} (modes + field "
-           f"{d['engine_field_ms']:g}, features {d['features_ms']:.2f}) | <= 3 |",
+           f"{d['engine_field_ms']:g}, \\|p\\| + features {d['engine_features_ms']:.2f}) | <= 3 |",
            f"| pykrak on the same job, KRAKEN's {d['pykrak_points_per_wavelength']} points per wavelength, ms | "
-           f"{d['pykrak_ms_per_env_core']:g} | |",
+           f"{d['pykrak_ms_per_env_core']:g} (modes + field + \\|p\\| {d['pykrak_field_ms']:g}, features "
+           f"{d['pykrak_features_ms']:.2f}) | |",
            f"| speed-up over pykrak | **{d['speedup']:g}x** | >= 30x |",
            f"| a drawn sound-speed profile over its seabed in isovelocity water ({p['envs']} seabeds; "
            f"{p['drawn_ms_per_env_core']:g} against {p['isovelocity_ms_per_env_core']:g} ms) | "

@@ -31,7 +31,7 @@ import numpy as np
 
 from datagen.common.errors import ConfigError
 from datagen.common.progress import Throttle
-from datagen.problem.features import N_F, features
+from datagen.problem.features import N_F, features, features_frequency_major
 from datagen.problem.grids import GRID_PARAMETERS, EnvironmentGrid
 from datagen.problem.profiles import ProfilePrior
 
@@ -218,14 +218,14 @@ def replica(theta, fixed: dict, freqs_hz, n_f: int = N_F) -> np.ndarray | None:
     """Features (F,) of the field for one parameter vector (PARAMETERS order), or None where the
     vector is no valid waveguide (a source below the water, say)."""
     from datagen.physics.environment import Environment
-    from datagen.physics.field import pressure_from_modes
+    from datagen.physics.field import modal_sum
     from datagen.physics.modes import solve
     env_params = dict(zip(ENV_FIELDS, map(float, theta[:len(ENV_FIELDS)])))
     r, z = float(theta[-2]), float(theta[-1])
     if not 0 < z < env_params["water_depth_m"] or r <= 0:
         return None
     env = Environment(**env_params, **fixed)
-    return features(pressure_from_modes(solve(env, freqs_hz), [z], [r])[0, 0], n_f)
+    return features_frequency_major(modal_sum(solve(env, freqs_hz), [z], [r]), n_f)[0, 0]
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@ import pytest
 
 from datagen.common.errors import ConfigError
 from datagen.problem import features as feat
-from datagen.problem.features import features, minmax, piecewise, same_freqs, segments
+from datagen.problem.features import features, features_frequency_major, minmax, piecewise, same_freqs, segments
 
 
 def reference(x, n_f=20):
@@ -105,6 +105,21 @@ def test_non_finite_input_is_not_hidden(q):
     with np.errstate(invalid="ignore"):
         p = piecewise(y)
     assert np.isnan(p[0, 0]) and (p[0, 1:20] == 0).all() and np.array_equal(p[0, 20:], piecewise(np.abs(q[:1]))[0, 20:])
+
+
+@pytest.mark.parametrize("n_f", [1, 7, 20, 101, 150])
+@pytest.mark.parametrize("shape", [(101, 40), (101, 3, 70), (17, 5), (101, 0), (101,)])
+def test_frequency_first_features_equal_features_bit_for_bit(n_f, shape):
+    """The compiled frequency-first pass against `features` of the same samples frequency last: the
+    same float32 bits, over tiles and a remainder (210 samples), with NaN, inf, constant samples and
+    segments at the minimum, which numpy's min and max decide."""
+    x = np.random.default_rng(5).lognormal(size=shape).astype(np.float32)
+    if shape == (101, 40):
+        x[5, 0], x[50, 1], x[:, 2], x[20:40, 3], x[0, 4], x[100, 5] = np.nan, np.inf, 2.0, 0.0, np.inf, np.nan
+        x[:20, 6] = x[:20, 6].min()
+    with np.errstate(invalid="ignore"):  # inf / inf, as in `features`
+        got, ref = features_frequency_major(x, n_f), features(np.moveaxis(x, 0, -1), n_f)
+    assert got.shape == ref.shape == shape[1:] + shape[:1] and np.array_equal(got, ref, equal_nan=True)
 
 
 @pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])

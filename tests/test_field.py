@@ -83,3 +83,18 @@ def test_magnitudes_are_the_field_modulus_sample_major():
     p = field.pressure_from_modes(m, SOURCE_DEPTHS_M, RANGES_M)
     assert q.shape == (30, 191, 101) and q.dtype == np.float32 and q.flags.c_contiguous
     np.testing.assert_allclose(q, np.abs(p), rtol=1e-6)
+
+
+@pytest.mark.parametrize("env", [BASELINE, THERMO])
+def test_features_of_the_frequency_first_field_are_those_of_its_magnitudes(env):
+    """features_frequency_major takes |p| and Eqs. 2-4 straight from the modal sum's layout: the
+    same float16 and float32 features as `features` of the engine's magnitudes, bit for bit."""
+    from datagen.problem.features import features, features_frequency_major
+    m = modes.solve(env, FREQS_HZ)
+    p = field.modal_sum(m, SOURCE_DEPTHS_M, RANGES_M)
+    assert p.shape == (101, 30, 191) and p.dtype == np.complex64
+    assert np.array_equal(p.transpose(1, 2, 0), field.pressure_from_modes(m, SOURCE_DEPTHS_M, RANGES_M))
+    q = field.magnitudes_from_modes(m, SOURCE_DEPTHS_M, RANGES_M)
+    for dtype in (np.float16, np.float32):
+        got, ref = features_frequency_major(p, dtype=dtype), features(q, dtype=dtype)
+        assert got.dtype == ref.dtype and got.shape == ref.shape and np.array_equal(got, ref)

@@ -11,7 +11,6 @@ final sum is complex64.
 from __future__ import annotations
 
 import cmath
-import math
 
 import numpy as np
 from numba import njit
@@ -38,23 +37,36 @@ def check_positions(env: Environment, source_depths_m, ranges_m, depth_field="so
 @njit(cache=True)
 def _phasor_kernel(k, r, weight, out):
     """out[f, m, j] = weight[j] exp(-i k r_j) / sqrt(k), complex64, from a complex128 running
-    product: exp(-i k dr) is recomputed only where the range step changes."""
+    product: exp(-i k dr) is recomputed only where the range step changes. The modes of a
+    frequency advance together, each range step one multiply per mode, in real and imaginary
+    parts of their own: the products are independent, so they vectorize and overlap, where one
+    mode's chain of 191 dependent complex multiplies ran at the multiplier's latency."""
     F, M = k.shape
+    pr, pi = np.empty(M), np.empty(M)
+    sr, si = np.empty(M), np.empty(M)
     for f in range(F):
-        for m in range(M):
-            km = k[f, m]
-            if km == 0:
-                out[f, m, :] = 0
-                continue
-            ph = cmath.exp(-1j * km * r[0]) / cmath.sqrt(km)
-            dr, step = 0.0, 1.0 + 0j
-            for j in range(len(r)):
-                if j > 0:
-                    if r[j] - r[j - 1] != dr:
-                        dr = r[j] - r[j - 1]
-                        step = cmath.exp(-1j * km * dr)
-                    ph *= step
-                out[f, m, j] = weight[j] * ph
+        n = 0  # the trapped modes come first; zeros pad the rest
+        while n < M and k[f, n] != 0:
+            n += 1
+        out[f, n:, :] = 0
+        for m in range(n):
+            ph = cmath.exp(-1j * k[f, m] * r[0]) / cmath.sqrt(k[f, m])
+            pr[m], pi[m] = ph.real, ph.imag
+        dr = 0.0
+        for j in range(len(r)):
+            if j > 0:
+                if r[j] - r[j - 1] != dr:
+                    dr = r[j] - r[j - 1]
+                    for m in range(n):
+                        st = cmath.exp(-1j * k[f, m] * dr)
+                        sr[m], si[m] = st.real, st.imag
+                for m in range(n):
+                    a, b = pr[m], pi[m]
+                    pr[m] = a * sr[m] - b * si[m]
+                    pi[m] = a * si[m] + b * sr[m]
+            w = weight[j]
+            for m in range(n):
+                out[f, m, j] = w * complex(pr[m], pi[m])
 
 
 def range_phasors(k, ranges_m) -> np.ndarray:
@@ -89,16 +101,33 @@ def _modulus_kernel(p, out):
 def _modal_sum(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
     """(F, Z, 2R) float32: real and imaginary parts of the field, interleaved along ranges."""
     phi = modes.shapes(np.append(np.asarray(source_depths_m, float), modes.env.receiver_depth_m))
-    amp = phi[:, :, :-1] * phi[:, :, -1:]  # (F, M, Z): phi(z_s) phi(z_r), real
-    ph = range_phasors(modes.k, ranges_m)  # (F, M, R)
-    # real amplitudes times complex phasors: one real matmul over interleaved (re, im) pairs
-    return np.matmul(amp.transpose(0, 2, 1).astype(np.float32), ph.view(np.float32))
+    amp = (phi[:, :, :-1] * phi[:, :, -1:]).transpose(0, 2, 1).astype(np.float32)  # (F, Z, M): phi(z_s) phi(z_r)
+    ph = range_phasors(modes.k, ranges_m).view(np.float32)  # (F, M, 2R)
+    # real amplitudes times complex phasors: a real matmul over interleaved (re, im) pairs, one per
+    # run of frequencies with as many trapped modes, over those modes only (not the padding)
+    count = modes.count
+    out = np.empty((amp.shape[0], amp.shape[1], ph.shape[2]), np.float32)
+    edges = np.flatnonzero(np.diff(count)) + 1
+    for f0, f1 in zip(np.r_[0, edges], np.r_[edges, len(count)]):
+        n = int(count[f0])
+        if n:
+            np.matmul(amp[f0:f1, :, :n], ph[f0:f1, :n], out=out[f0:f1])
+        else:
+            out[f0:f1] = 0
+    return out
+
+
+def modal_sum(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
+    """Field (F, Z, R) complex64 from already solved modes, frequency first as the sum makes it:
+    for datagen.problem.features.features_frequency_major, which takes |p| and Eqs. 2-4 from it
+    without a transposed copy."""
+    return _modal_sum(modes, source_depths_m, ranges_m).view(np.complex64)
 
 
 def pressure_from_modes(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:
     """Field (Z, R, F) complex64 from already solved modes: one spectrum per (source depth, range),
     frequency last, the layout of the features, the shards and every caller."""
-    return np.ascontiguousarray(_modal_sum(modes, source_depths_m, ranges_m).view(np.complex64).transpose(1, 2, 0))
+    return np.ascontiguousarray(modal_sum(modes, source_depths_m, ranges_m).transpose(1, 2, 0))
 
 
 def magnitudes_from_modes(modes: Modes, source_depths_m, ranges_m) -> np.ndarray:

@@ -30,12 +30,14 @@ Arithmetic is float32 (float64 for float64/complex128 input); the result is cast
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from datagen.common.errors import ConfigError
 from datagen.common.float16 import to_float16, to_float32
 
 N_F = 20  #: segment length of the paper (Sec. II A)
 _CHUNK_ROWS = 8192  # rows per pass: keeps each pass in cache (about 3 MB at 101 float32)
+_TILE = 64  # samples per tile of features_frequency_major: a tile's 101 x 64 float32 stay in L1
 
 
 def segments(n_freqs: int, n_f: int = N_F) -> np.ndarray:
@@ -51,6 +53,80 @@ def features(x, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
     (q - min q) / (max_segment q - min q): the global maximum cancels, so it is never computed.
     """
     return _normalize(x, n_f, subtract_min=True, dtype=dtype)
+
+
+def features_frequency_major(x, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
+    """Eqs. 2-4 of samples stored frequency first, (F, ...) -> (..., F), in one compiled pass.
+
+    A modal sum makes its field frequency first (datagen.physics.field.modal_sum), which is the
+    layout `features` transposes its blocks into; here the magnitude, the minimum, the segment
+    maxima and the division are taken tile by tile straight from it, with no transposed copy and
+    no pass per operation in between. Complex input's magnitude is sqrt(re^2 + im^2) in float32,
+    the engine's own (datagen.physics.field.magnitudes_from_modes), so the result equals
+    `features` of the engine's magnitudes bit for bit; real input is cast to float32 and taken
+    as |x|. The arithmetic is float32, NaN and zero segments as in `features`."""
+    dtype = _check_dtype(dtype)
+    x = np.asarray(x)
+    if x.ndim == 0 or x.shape[0] == 0:
+        raise ConfigError("features input shape", x.shape, "at least one frequency on the first axis")
+    n_freqs, tail = x.shape[0], x.shape[1:]
+    starts = segments(n_freqs, n_f)
+    ends = np.append(starts[1:], n_freqs)
+    interleaved = np.iscomplexobj(x)
+    flat = np.ascontiguousarray(x, np.complex64 if interleaved else np.float32).reshape(n_freqs, -1)
+    out = np.empty((flat.shape[1], n_freqs), np.float32)
+    _frequency_major_kernel(flat.view(np.float32) if interleaved else flat, interleaved, starts, ends, out)
+    out = out.reshape(*tail, n_freqs)
+    return to_float16(out) if dtype == np.float16 else out.astype(dtype, copy=False)
+
+
+@njit(cache=True, error_model="numpy")  # numpy's: no ZeroDivisionError branch to keep the divisions from vectorizing
+def _frequency_major_kernel(x, interleaved, starts, ends, out):
+    """x (F, N) float32 magnitudes, or (F, 2N) re/im interleaved -> out (N, F) float32 features.
+    Every loop but the last runs across a tile's samples, so it vectorizes; np.minimum and
+    np.maximum spread a NaN as numpy's min and max reductions do, so a NaN makes its sample NaN."""
+    n_freqs, n, n_seg = x.shape[0], out.shape[0], len(starts)
+    q = np.empty((n_freqs, _TILE), np.float32)
+    low = np.empty(_TILE, np.float32)
+    peak = np.empty((n_seg, _TILE), np.float32)
+    for j0 in range(0, n, _TILE):
+        m = min(_TILE, n - j0)
+        for f in range(n_freqs):
+            row, qf = x[f], q[f]
+            if interleaved:  # the square roots in a loop of their own: beside the strided loads they stay scalar
+                for j in range(m):
+                    re, im = row[2 * (j0 + j)], row[2 * (j0 + j) + 1]
+                    qf[j] = re * re + im * im
+                for j in range(m):
+                    qf[j] = np.sqrt(qf[j])
+            else:
+                for j in range(m):
+                    qf[j] = abs(row[j0 + j])
+        for s in range(n_seg):
+            pk = peak[s]
+            pk[:m] = q[starts[s], :m]
+            for f in range(starts[s] + 1, ends[s]):
+                qf = q[f]
+                for j in range(m):
+                    pk[j] = np.maximum(qf[j], pk[j])
+        low[:m] = peak[0, :m]
+        for f in range(n_freqs):
+            qf = q[f]
+            for j in range(m):
+                low[j] = np.minimum(qf[j], low[j])
+        for s in range(n_seg):
+            pk = peak[s]
+            for j in range(m):
+                d = pk[j] - low[j]  # rounding is monotonic: exactly max(q - low) over the segment
+                pk[j] = np.float32(np.inf) if d <= 0 else d  # x / inf = 0 where a segment is all low
+            for f in range(starts[s], ends[s]):
+                qf = q[f]
+                for j in range(m):
+                    qf[j] = (qf[j] - low[j]) / pk[j]
+        for j in range(m):
+            o = out[j0 + j]
+            for f in range(n_freqs):
+                o[f] = q[f, j]
 
 
 def features_tensor(x, n_f: int = N_F):
