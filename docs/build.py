@@ -729,7 +729,8 @@ def validation_tables() -> str:
         out.append(f"| {r['variant']} | {r['model']} | {int(r['steps']):,} | {on} | {int(r['best_step']):,} | "
                    f"{float(r['mm:in-prior']):.3g} | {r['test']} |")
     return ("\n".join(out) + "\n" + source(f"{rel}/sweep.csv") + "\nPaired on the scored suite (`suite` minus "
-            "`environment`: < 0 where choosing on the suite gave the better network):\n\n"
+            "`environment`: < 0 for an error, > 0 for step 1's accuracy, where choosing on the suite gave the "
+            "better network):\n\n"
             + paired_table(f"{rel}/paired.json", against="environment"))
 
 
