@@ -2,7 +2,7 @@
 tests/test_track.py bound, measured by the same functions (tests/physics_checks.py) and written to
 bench/results/physics_checks.json, from which docs/concepts/physics.md renders its check tables.
 
-    python bench/physics_checks.py     # about 2 minutes on a 2-core EPYC, most of it pykrak's numba compile
+    python bench/physics_checks.py     # about a minute on a 2-core EPYC, most of it pykrak's numba compile
 
 - the engine against pykrak 3.0.1 run converged (KRAKEN's model; GPL-3, an oracle here only):
   mode counts, k and TL over 128 environments, and the oracle's own 160 against 320 points per wavelength;
@@ -46,7 +46,11 @@ def kraken() -> dict:
     comparison = pc.against_oracle(envs)[0]  # its times are no benchmark: bench/replicas.py times the two codes
     modes, mode_failures = pc.mode_agreement(comparison)
     tl, tl_failures = pc.tl_agreement(comparison)
-    out = {"pykrak": importlib.metadata.version("pykrak"), "modes": modes, "tl": tl,
+    kinds = {"random": sum(n.startswith("random") for n in envs), "drawn": sum(n.startswith("ssp-prior-") for n in envs),
+             "baseline": int("baseline" in envs)}
+    kinds["other_ssp"] = len(envs) - sum(kinds.values())
+    out = {"pykrak": importlib.metadata.version("pykrak"), "environments": kinds,
+           "mode_freqs_hz": [*pc.MODE_FREQS_HZ, "one random"], "modes": modes, "tl": tl,
            "failures": mode_failures + tl_failures, "oracle_160_vs_320_max_rel_k": pc.oracle_convergence(envs)}
     step(f"pykrak: {modes['modes']:,} modes over {modes['environments']} environments, max |dk|/|k| "
          f"{modes['max_rel_k']:.2e}, |dTL| p99 {tl['p99_db']:.4f} dB, {len(out['failures'])} failures", t0)
@@ -58,7 +62,8 @@ def dispersion() -> dict:
     rows = [r for env in pc.dispersion_environments() for r in pc.dispersion_agreement(env)]
     out = {"environments": len(rows) // len(pc.DISPERSION_FREQS_HZ), "freqs_hz": pc.DISPERSION_FREQS_HZ.tolist(),
            "counts": len(rows), "counts_equal": sum(c == ref for c, ref, _, _ in rows),
-           "modes": sum(c for c, _, _, _ in rows), "max_rel_k": max(rel for _, _, rel, _ in rows),
+           "modes": sum(c for c, _, _, _ in rows),
+           "max_rel_k": float(np.nanmax([rel for _, _, rel, _ in rows])),  # over the counts that agree
            "all_real": all(real for _, _, _, real in rows), "rel_k_bound": pc.DISPERSION_K_RTOL}
     step(f"dispersion relation: {out['counts_equal']}/{out['counts']} counts equal, max |dk|/k {out['max_rel_k']:.1e}", t0)
     return out

@@ -1,10 +1,10 @@
 """Replica job of one environment, this project's engine against pykrak, on one core.
 
 The job: modes at 101 frequencies, the field at 30 source depths x 191 ranges, float16 features
-(Eqs. 2-4) of every sample. The engine keeps its field frequency first, as its modal sum makes it,
-and takes |p| and the features from it in one pass (features_frequency_major); pykrak's field is
-made frequency last, its |p| taken by numpy, and featurized by `features`. Both give the same
-features of their fields; the split reports modes + field apart from |p| + features. pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of
+(Eqs. 2-4) of every sample. Both fields are made frequency first, as the engine's modal sum makes
+it, and both take |p| and the features from it in one pass (features_frequency_major); the split
+reports modes + field apart from |p| + features. Generation stores unit-norm |p| instead of
+features (datagen.generation.replica): bench/generate.py times that job, through Ray. pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of
 20 points per wavelength, as the paper's KRAKEN did. Both run in this process, pinned to one core
 with single-threaded BLAS, after a warm-up (numba compile), alternating environment by environment
 over a seeded sample of the Table 2 grid.
@@ -54,7 +54,7 @@ from machine import cpu_model, git  # noqa: E402  (bench/machine.py)
 
 from datagen.physics.field import modal_sum
 from datagen.physics.modes import solve
-from datagen.problem.features import features, features_frequency_major
+from datagen.problem.features import features_frequency_major
 from datagen.problem.grids import FREQS_HZ, RANGES_M, SOURCE_DEPTHS_M, load_config
 
 RESULT = ROOT / "bench" / "results" / "replicas.json"
@@ -67,34 +67,29 @@ def engine_field(env, freqs_hz, depths_m, ranges_m):
     return modal_sum(solve(env, freqs_hz), depths_m, ranges_m)
 
 
-def engine_features(p):
-    """|p| and Eqs. 2-4 in one pass over the frequency-first field (Z, R, F) float16."""
+def pykrak_field(env, freqs_hz, depths_m, ranges_m):
+    """pykrak's modes and field per frequency, stacked frequency first (F, Z, R) in complex64, the
+    engine's field type, so that the two featurize the same input."""
+    penv, layers = po.environment_env(env), env.layers()
+    return np.stack([po.field_of(po.modes_of(penv, layers, f, po.KRAKEN_DEFAULT_PPW), f, depths_m,
+                                 env.receiver_depth_m, ranges_m) for f in freqs_hz]).astype(np.complex64)
+
+
+def sample_features(p):
+    """|p| and Eqs. 2-4 of every sample, (Z, R, F) float16, in one pass over a frequency-first field."""
     return features_frequency_major(p, dtype=np.float16)
 
 
-def pykrak_field(env, freqs_hz, depths_m, ranges_m):
-    """pykrak's modes and field per frequency, then |p| as samples (Z, R, F)."""
-    penv, layers = po.environment_env(env), env.layers()
-    p = np.stack([po.field_of(po.modes_of(penv, layers, f, po.KRAKEN_DEFAULT_PPW), f, depths_m,
-                              env.receiver_depth_m, ranges_m) for f in freqs_hz])
-    return np.ascontiguousarray(np.abs(np.moveaxis(p, 0, -1)), dtype=np.float32)
-
-
-def pykrak_features(a):
-    return features(a, dtype=np.float16)
-
-
-#: job -> (modes and field, the float16 features of every sample)
-JOBS = {"engine": (engine_field, engine_features), "pykrak": (pykrak_field, pykrak_features)}
+#: job -> modes and field; both jobs' fields are featurized alike (sample_features)
+JOBS = {"engine": engine_field, "pykrak": pykrak_field}
 
 
 def timed_job(job, env):
     """(seconds for modes + field, seconds for the float16 features) of one environment."""
-    field, featurize = JOBS[job]
     t0 = time.perf_counter()
-    a = field(env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
+    a = JOBS[job](env, FREQS_HZ, SOURCE_DEPTHS_M, RANGES_M)
     t1 = time.perf_counter()
-    q = featurize(a)
+    q = sample_features(a)
     t2 = time.perf_counter()
     assert q.shape == (SOURCE_DEPTHS_M.size, RANGES_M.size, FREQS_HZ.size) and np.isfinite(q).all()
     return t1 - t0, t2 - t1
@@ -201,8 +196,7 @@ def main(argv=None) -> int:
         "pykrak_ms_mean": round(float(total["pykrak"].mean()), 2),
         "engine_field_ms": round(float(np.median(ms["engine"][:, 0])), 2),
         "pykrak_field_ms": round(float(np.median(ms["pykrak"][:, 0])), 2),
-        "engine_features_ms": round(float(np.median(ms["engine"][:, 1])), 2),
-        "pykrak_features_ms": round(float(np.median(ms["pykrak"][:, 1])), 2),
+        "features_ms": round(float(np.median(np.r_[ms["engine"][:, 1], ms["pykrak"][:, 1]])), 2),
         "track": track,
         "profiles": profiles,
         "focalized": focalized,

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import re
 import sys
@@ -216,10 +217,9 @@ def replicas_table() -> str:
     t, p, f = d["track"], d["profiles"], d["focalized"]
     out = ["| measure | this engine | target |", "|---|---|---|",
            f"| one environment's replicas, ms of one core | {d['engine_ms_per_env_core']:g} (modes + field "
-           f"{d['engine_field_ms']:g}, \\|p\\| + features {d['engine_features_ms']:.2f}) | <= 3 |",
+           f"{d['engine_field_ms']:g}, \\|p\\| + features {d['features_ms']:.2f}) | <= 3 |",
            f"| pykrak on the same job, KRAKEN's {d['pykrak_points_per_wavelength']} points per wavelength, ms | "
-           f"{d['pykrak_ms_per_env_core']:g} (modes + field + \\|p\\| {d['pykrak_field_ms']:g}, features "
-           f"{d['pykrak_features_ms']:.2f}) | |",
+           f"{d['pykrak_ms_per_env_core']:g} (modes + field {d['pykrak_field_ms']:g}) | |",
            f"| speed-up over pykrak | **{d['speedup']:g}x** | >= 30x |",
            f"| a drawn sound-speed profile over its seabed in isovelocity water ({p['envs']} seabeds; "
            f"{p['drawn_ms_per_env_core']:g} against {p['isovelocity_ms_per_env_core']:g} ms) | "
@@ -607,7 +607,9 @@ TARGET_CURVES = (("docs/mini/scaling", "whole records, one-hot, argmax; Zen 3", 
 
 
 def sci(x: float) -> str:
-    """2 significant figures, the exponent without its sign and zeros: 1.3e8."""
+    """2 significant figures, the exponent without its sign and zeros: 1.3e8 (nan and inf as such)."""
+    if not math.isfinite(x):
+        return str(x)
     mantissa, _, exp = f"{x:.1e}".partition("e")
     return f"{mantissa.removesuffix('.0')}e{int(exp)}" if abs(int(exp)) > 2 else f"{x:.2g}"
 
@@ -756,17 +758,26 @@ def track_oracle_table() -> str:
 PHYSICS = "bench/results/physics_checks.json"
 
 
+def checks_table(rows, d: dict) -> str:
+    """A physics page's check table: (check, bound, measured) rows, then bench/physics_checks.py's data line."""
+    return ("\n".join(["| check | bound | measured |", "|---|---|---|", *(f"| {c} | {b} | {m} |" for c, b, m in rows)])
+            + "\n" + source(PHYSICS, f", {d['date'][:10]}"))
+
+
 def physics_oracle() -> str:
     """bench/physics_checks.py: the engine against pykrak run converged, KRAKEN's model."""
     d = read_json(PHYSICS)
     k = d["kraken"]
     m, tl = k["modes"], k["tl"]
     freqs = ", ".join(f"{f:g}" for f in tl["freqs_hz"])
+    mode_freqs = ", ".join(f"{f:g} Hz" if isinstance(f, (int, float)) else f"{f} frequency" for f in k["mode_freqs_hz"])
+    kinds = k["environments"]
     counts = "equal" if not m["counts_differing"] else f"{m['counts_differing']} of {m['counts']} differ"
     return "\n".join([
-        f"| check ({m['environments']} environments: 120 random inside Table 2, the baseline, 4 non-isovelocity SSPs, "
-        "3 of `configs/paper-ssp.yaml`'s drawn profiles) | bound | measured |", "|---|---|---|",
-        f"| mode count at {freqs} Hz and one random frequency | equal | {counts} ({m['modes']:,} modes) |",
+        f"| check ({m['environments']} environments: {kinds['random']} random inside Table 2, the baseline, "
+        f"{kinds['other_ssp']} non-isovelocity SSPs, {kinds['drawn']} of `configs/paper-ssp.yaml`'s drawn profiles) "
+        "| bound | measured |", "|---|---|---|",
+        f"| mode count at {mode_freqs} | equal | {counts} ({m['modes']:,} modes) |",
         f"| max \\|k - k_ref\\| / \\|k_ref\\| (real part alone: {sci(m['max_rel_k_real'])}) | {sci(m['k_rel_bound'])} | "
         f"{sci(m['max_rel_k'])} |",
         f"| \\|TL - TL_ref\\| over {tl['depths']} depths x {tl['ranges']} ranges at {freqs} Hz: 99th / 99.9th percentile "
@@ -780,17 +791,15 @@ def physics_engine() -> str:
     d = read_json(PHYSICS)
     disp, g, drawn = d["dispersion"], d["sublayers"]["gradient_4x"], d["sublayers"]["drawn_16x"]
     hz = lambda fs: ", ".join(f"{f:g}" for f in fs)  # noqa: E731
-    return "\n".join([
-        "| check | bound | measured |", "|---|---|---|",
-        f"| a closed-form three-medium dispersion relation: {disp['environments']} lossless isovelocity Table 2 seabeds "
-        f"x {hz(disp['freqs_hz'])} Hz ({disp['modes']} modes) | counts equal, k to {sci(disp['rel_k_bound'])} | "
-        f"{disp['counts_equal']} of {disp['counts']} counts equal, max \\|dk\\| / k {sci(disp['max_rel_k'])} |",
-        f"| {d['sublayers']['per_wavelength']} Magnus sublayers per wavelength against 4x as many: {len(g['columns'])} "
-        f"refracting columns x {hz(g['freqs_hz'])} Hz ({g['modes']} modes) | {sci(g['rel_k_bound'])} | "
-        f"max \\|dk\\| / \\|k\\| {sci(g['max_rel_k'])} |",
-        f"| against 16x as many: {drawn['profiles']} drawn profiles of `configs/paper-ssp.yaml` x {drawn['freqs']} "
-        f"frequencies ({drawn['modes']:,} modes) | | max {sci(drawn['max_rel_k'])}, median {sci(drawn['median_rel_k'])} |"]
-    ) + "\n" + source(PHYSICS, f", {d['date'][:10]}")
+    return checks_table([
+        (f"a closed-form three-medium dispersion relation: {disp['environments']} lossless isovelocity Table 2 seabeds "
+         f"x {hz(disp['freqs_hz'])} Hz ({disp['modes']} modes)", f"counts equal, k to {sci(disp['rel_k_bound'])}",
+         f"{disp['counts_equal']} of {disp['counts']} counts equal, max \\|dk\\| / k {sci(disp['max_rel_k'])}"),
+        (f"{d['sublayers']['per_wavelength']} Magnus sublayers per wavelength against 4x as many: {len(g['columns'])} "
+         f"refracting columns x {hz(g['freqs_hz'])} Hz ({g['modes']} modes)", sci(g['rel_k_bound']),
+         f"max \\|dk\\| / \\|k\\| {sci(g['max_rel_k'])}"),
+        (f"against 16x as many: {drawn['profiles']} drawn profiles of `configs/paper-ssp.yaml` x {drawn['freqs']} "
+         f"frequencies ({drawn['modes']:,} modes)", "", f"max {sci(drawn['max_rel_k'])}, median {sci(drawn['median_rel_k'])}")], d)
 
 
 def mode_counts() -> str:
@@ -804,8 +813,8 @@ def mode_counts() -> str:
     return (f"Over {d['environments']:,} environments ({d['refracting']:,} with a refracting SSP) x "
             f"{d['env_frequencies'] // d['environments']} frequencies, {d['env_frequencies']:,} counts and "
             f"{d['modes_total']:,} modes: **{verdict}**. Of the {d['count_mismatches']} mismatches at {ppw} points per "
-            f"wavelength, {d['mismatches_resolved_by_a_finer_mesh']} vanish at {4 * ppw} (the discretized count moving, "
-            f"not the engine) and {d['ties_at_the_margin']} are ties at the margin.\n" + source(rel, f", seed {d['seed']}"))
+            f"wavelength, {d['mismatches_resolved_by_a_finer_mesh']} vanish on a mesh four times as dense (the discretized "
+            f"count moving, not the engine) and {d['ties_at_the_margin']} are ties at the margin.\n" + source(rel, f", seed {d['seed']}"))
 
 
 def physics_track() -> str:
@@ -817,18 +826,16 @@ def physics_track() -> str:
     uniform = max(u["max_relative_difference"] for u in tr["uniform"])
     conv = tr["convergence"]
     spacings = ", ".join(f"{c['spacing_m']:g}" for c in conv)
-    return "\n".join([
-        "| check | bound | measured |", "|---|---|---|",
-        f"| a range-independent track ({' and '.join(str(u['nodes']) for u in tr['uniform'])} nodes) against today's "
-        f"field | {sci(b['uniform_relative'])} | max relative difference {sci(uniform)} (complex64 round-off) |",
-        f"| one point written out by hand (three nodes, trapezoids, shapes linear in range) | {sci(b['hand_written_relative'])} "
-        f"| relative {sci(tr['hand_written_relative_difference'])} |",
-        f"| the node rule ({rule['nodes']} nodes) against nodes 4x as dense, {z0:g} to {z1:g} m over {length / 1e3:g} km, "
-        f"{grid} | relative {sci(b['node_rule_relative'])}, 99th percentile \\|dTL\\| {b['node_rule_p99_db']:g} dB | "
-        f"relative {sci(rule['relative_difference'])}, 99th percentile \\|dTL\\| {rule['p99_abs_dtl_db']:.2g} dB |",
-        f"| node convergence, same wedge: {spacings} m spacing against "
-        f"{tr['convergence_reference_m']:g} m | | relative {', '.join(sci(c['relative_difference']) for c in conv)} |"]
-    ) + "\n" + source(PHYSICS, f", {d['date'][:10]}")
+    return checks_table([
+        (f"a range-independent track ({' and '.join(str(u['nodes']) for u in tr['uniform'])} nodes) against today's field",
+         sci(b["uniform_relative"]), f"max relative difference {sci(uniform)} (complex64 round-off)"),
+        ("one point written out by hand (three nodes, trapezoids, shapes linear in range)", sci(b["hand_written_relative"]),
+         f"relative {sci(tr['hand_written_relative_difference'])}"),
+        (f"the node rule ({rule['nodes']} nodes) against nodes 4x as dense, {z0:g} to {z1:g} m over {length / 1e3:g} km, {grid}",
+         f"relative {sci(b['node_rule_relative'])}, 99th percentile \\|dTL\\| {b['node_rule_p99_db']:g} dB",
+         f"relative {sci(rule['relative_difference'])}, 99th percentile \\|dTL\\| {rule['p99_abs_dtl_db']:.2g} dB"),
+        (f"node convergence, same wedge: {spacings} m spacing against {tr['convergence_reference_m']:g} m", "",
+         f"relative {', '.join(sci(c['relative_difference']) for c in conv)}")], d)
 
 
 def replicas_profiles() -> str:

@@ -1,6 +1,8 @@
 """The physics checks' measurements, defined once: the tests bound them (tests/test_oracle.py,
 tests/test_modes.py, tests/test_track.py) and `python bench/physics_checks.py` records them in
-bench/results/physics_checks.json, from which docs/concepts/physics.md renders its tables.
+bench/results/physics_checks.json, from which docs/concepts/physics.md renders its tables. Two are
+recorded only, with no bound in a test: the node spacing's convergence and the 16x sublayer check
+on drawn profiles (the tests bound the 4x one).
 
 - the engine against pykrak 3.0.1 run converged (KRAKEN's model, GPL-3: imported only where asked);
 - the engine against a closed-form three-medium dispersion relation (no shooting of its own);
@@ -244,7 +246,7 @@ def dispersion_agreement(env) -> list[tuple[int, int, float, bool]]:
 SUBLAYER_FREQS_HZ = np.array([100.0, 137.0, 200.0])
 SUBLAYER_4X_RTOL = 1e-7  # 100x below the oracle check's 1e-5
 GRADIENT_ENVS = {
-    "thermocline": BASELINE.replace(ssp=((0, 1520.0), (15, 1520.0), (35, 1480.0), (70, 1478.0))),
+    "thermocline": BASELINE.replace(ssp=THERMOCLINE),
     "mid-water minimum": BASELINE.replace(ssp=((0, 1500.0), (30, 1478.0), (70, 1500.0))),
     "slow sediment": BASELINE.replace(sediment_speed_m_s=1460.0, basement_speed_m_s=1700.0),
     "ssp deeper than the water": BASELINE.replace(ssp=((0, 1490.0), (50, 1482.0), (90, 1470.0))),

@@ -107,19 +107,44 @@ def test_non_finite_input_is_not_hidden(q):
     assert np.isnan(p[0, 0]) and (p[0, 1:20] == 0).all() and np.array_equal(p[0, 20:], piecewise(np.abs(q[:1]))[0, 20:])
 
 
+def specials(x):
+    """NaN, inf, a constant sample and segments at the minimum, spread over samples of every tile
+    (features_frequency_major works 64 samples at a time) of a (F, N) array."""
+    n = x.shape[1]
+    for j in range(0, n, 37):
+        x[5, j], x[50, (j + 1) % n], x[:, (j + 2) % n] = np.nan, np.inf, 2.0
+        x[20:40, (j + 3) % n], x[100 % len(x), (j + 4) % n] = 0.0, np.nan
+        x[:20, (j + 5) % n] = x[:20, (j + 5) % n].min()
+    return x
+
+
 @pytest.mark.parametrize("n_f", [1, 7, 20, 101, 150])
 @pytest.mark.parametrize("shape", [(101, 40), (101, 3, 70), (17, 5), (101, 0), (101,)])
 def test_frequency_first_features_equal_features_bit_for_bit(n_f, shape):
     """The compiled frequency-first pass against `features` of the same samples frequency last: the
     same float32 bits, over tiles and a remainder (210 samples), with NaN, inf, constant samples and
-    segments at the minimum, which numpy's min and max decide."""
+    segments at the minimum in every tile, which numpy's min and max decide."""
     x = np.random.default_rng(5).lognormal(size=shape).astype(np.float32)
-    if shape == (101, 40):
-        x[5, 0], x[50, 1], x[:, 2], x[20:40, 3], x[0, 4], x[100, 5] = np.nan, np.inf, 2.0, 0.0, np.inf, np.nan
-        x[:20, 6] = x[:20, 6].min()
+    if len(shape) > 1 and shape[0] == 101 and x.size:
+        x = specials(x.reshape(101, -1)).reshape(shape)
     with np.errstate(invalid="ignore"):  # inf / inf, as in `features`
         got, ref = features_frequency_major(x, n_f), features(np.moveaxis(x, 0, -1), n_f)
     assert got.shape == ref.shape == shape[1:] + shape[:1] and np.array_equal(got, ref, equal_nan=True)
+
+
+def test_frequency_first_features_of_complex_strided_input_are_those_of_its_float32_magnitudes():
+    """Complex input: |x| = sqrt(re^2 + im^2) in float32 (the engine's magnitudes), from any
+    strides; every output dtype is the float32 result cast."""
+    rng = np.random.default_rng(6)
+    z = (rng.normal(size=(101, 400)) + 1j * rng.normal(size=(101, 400))).astype(np.complex64)
+    z.real[:] = specials(z.real.copy())
+    view = z[:, ::2]  # not contiguous
+    mag = np.sqrt(view.real * view.real + view.imag * view.imag)  # float32 throughout
+    with np.errstate(invalid="ignore"):
+        ref = features(np.ascontiguousarray(mag.T))
+        for dtype in (np.float16, np.float32, np.float64):
+            got = features_frequency_major(view, dtype=dtype)
+            assert got.dtype == dtype and np.array_equal(got, ref.astype(dtype), equal_nan=True)
 
 
 @pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])

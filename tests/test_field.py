@@ -37,16 +37,35 @@ def exact_phasors(k, r):
                         / np.sqrt(k[..., None] * r), 0)
 
 
-@pytest.mark.parametrize("ranges", [RANGES_M, np.concatenate([RANGES_M[:50], RANGES_M[50::3] + 7.0])],
-                         ids=["uniform", "irregular"])
+@pytest.mark.parametrize("ranges", [RANGES_M, np.concatenate([RANGES_M[:50], RANGES_M[50::3] + 7.0]),
+                                    np.concatenate([RANGES_M[:1], RANGES_M])],
+                         ids=["uniform", "irregular", "first-range-twice"])
 def test_phasors_carry_the_phase_in_float64(ranges):
     """At 20 km, k r ~ 1.7e4 rad: a float32 phase would be off by ~1e-3 rad; the running
-    product in float64 leaves only the complex64 rounding of the result."""
-    k = modes.solve(BASELINE, FREQS_HZ).k
+    product in float64 leaves only the complex64 rounding of the result. A step of 0 m keeps the
+    phasor, and a zero k anywhere in a row (not only the padding) gives a mode of zeros."""
+    k = modes.solve(BASELINE, FREQS_HZ).k.copy()
+    k[7, 2] = 0
     ph = field.range_phasors(k, ranges)
     assert ph.dtype == np.complex64
     ref = exact_phasors(k, ranges)
     assert np.max(np.abs(ph - ref)) <= 1e-6 * np.max(np.abs(ref))
+
+
+def test_frequencies_without_a_trapped_mode_have_no_field():
+    """5 m of water over 2 m of 1650 m/s sediment and a 1700 m/s basement traps no mode below about
+    150 Hz: the sum over each run of frequencies with as many modes gives zeros where there are
+    none, and the direct sum elsewhere."""
+    env = BASELINE.replace(water_depth_m=5.0, sediment_thickness_m=2.0, sediment_speed_m_s=1650.0,
+                           basement_speed_m_s=1700.0, receiver_height_m=1.0)
+    freqs = FREQS_HZ[::5]
+    m = modes.solve(env, freqs)
+    assert m.count[0] == 0 and m.count[-1] > 0
+    p = field.pressure_from_modes(m, [2.0, 3.5], RANGES_M[::10])
+    for i, r in enumerate(RANGES_M[::10]):
+        for j, zs in enumerate((2.0, 3.5)):
+            np.testing.assert_allclose(p[j, i], direct_sum(m, zs, env.receiver_depth_m, r), rtol=1e-5, atol=1e-12)
+    assert np.all(p[..., m.count == 0] == 0)
 
 
 def test_reciprocity_source_and_receiver_swap():

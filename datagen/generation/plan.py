@@ -38,12 +38,12 @@ from datagen.problem.labels import in_interval
 #: (through Ray, with shard writing) last measured them (bench/results/*.json; tests/test_plan.py
 #: keeps these equal to those files). `plan` prints from them and runs nothing; --ms-per-env takes
 #: a figure measured on the machine at hand instead.
-ENGINE_MS_PER_ENV = 5.61  # the last run: a 2-core Zen 3 EPYC, fp32 (it read 5.2 before the fused features on a quiet Zen 5)
+ENGINE_MS_PER_ENV = 5.07  # the last run, on a 2-core Zen 3 EPYC (bench/results/replicas.json names the CPU)
 RAY_CORE_MS_PER_ENV = 7.11
 RAY_ENGINE_MS_PER_ENV = 3.415  # the engine's share of it, measured in the same run (bench/generate.py)
 #: the engine's time on a drawn profile over its time on the same seabed in isovelocity water (the
 #: profile arm of bench/replicas.py: a varying column takes Magnus sublayers where isovelocity takes one)
-PROFILE_COST = 1.85
+PROFILE_COST = 1.91
 PAPER_SAMPLES = (2e8, 8e8)  # training samples per model, Sec. III C
 
 

@@ -45,20 +45,22 @@ def _phasor_kernel(k, r, weight, out):
     pr, pi = np.empty(M), np.empty(M)
     sr, si = np.empty(M), np.empty(M)
     for f in range(F):
-        n = 0  # the trapped modes come first; zeros pad the rest
-        while n < M and k[f, n] != 0:
-            n += 1
+        n = M  # trailing zeros (the padding past a frequency's trapped modes) are skipped
+        while n > 0 and k[f, n - 1] == 0:
+            n -= 1
         out[f, n:, :] = 0
-        for m in range(n):
-            ph = cmath.exp(-1j * k[f, m] * r[0]) / cmath.sqrt(k[f, m])
+        for m in range(n):  # a zero k inside the row stays an all-zero mode: phasor and step 0
+            km = k[f, m]
+            ph = cmath.exp(-1j * km * r[0]) / cmath.sqrt(km) if km != 0 else 0j
             pr[m], pi[m] = ph.real, ph.imag
+            sr[m], si[m] = (1.0, 0.0) if km != 0 else (0.0, 0.0)  # a first step of 0 m keeps the phasor
         dr = 0.0
         for j in range(len(r)):
             if j > 0:
                 if r[j] - r[j - 1] != dr:
                     dr = r[j] - r[j - 1]
                     for m in range(n):
-                        st = cmath.exp(-1j * k[f, m] * dr)
+                        st = cmath.exp(-1j * k[f, m] * dr) if k[f, m] != 0 else 0j
                         sr[m], si[m] = st.real, st.imag
                 for m in range(n):
                     a, b = pr[m], pi[m]

@@ -24,7 +24,8 @@ Elsewhere every segment's maximum is exactly 1. NaN or inf in a sample is never 
 makes the whole sample NaN (in `features`, `minmax` and `piecewise` alike), inf gives NaN where it
 stands.
 
-Arithmetic is float32 (float64 for float64/complex128 input); the result is cast to `dtype`
+Arithmetic is float32 (in `features`, float64 for float64/complex128 input; `features_frequency_major`
+is float32 throughout); the result is cast to `dtype`
 (float16 conversions go through `datagen.common.float16`, an order of magnitude faster than numpy's).
 """
 from __future__ import annotations
@@ -46,6 +47,12 @@ def segments(n_freqs: int, n_f: int = N_F) -> np.ndarray:
     return n_f * np.arange(max(n_freqs // n_f, 1))
 
 
+def segment_ends(n_freqs: int, n_f: int | None = N_F) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, ends) of every Eq. 4 segment, end exclusive; n_f None: the whole band is one."""
+    starts = np.zeros(1, int) if n_f is None else segments(n_freqs, n_f)
+    return starts, np.append(starts[1:], n_freqs)
+
+
 def features(x, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
     """Eqs. 2-4: piecewise(minmax(|x|), n_f), computed in one pass.
 
@@ -61,17 +68,18 @@ def features_frequency_major(x, n_f: int = N_F, dtype=np.float32) -> np.ndarray:
     A modal sum makes its field frequency first (datagen.physics.field.modal_sum), which is the
     layout `features` transposes its blocks into; here the magnitude, the minimum, the segment
     maxima and the division are taken tile by tile straight from it, with no transposed copy and
-    no pass per operation in between. Complex input's magnitude is sqrt(re^2 + im^2) in float32,
-    the engine's own (datagen.physics.field.magnitudes_from_modes), so the result equals
-    `features` of the engine's magnitudes bit for bit; real input is cast to float32 and taken
-    as |x|. The arithmetic is float32, NaN and zero segments as in `features`."""
+    no pass per operation in between. The arithmetic is float32 whatever comes in (`features`
+    works in float64 on float64 and complex128 input): complex input is cast to complex64 and its
+    magnitude taken as sqrt(re^2 + im^2) in float32, the engine's own
+    (datagen.physics.field.magnitudes_from_modes), where `features` takes numpy's abs (hypot,
+    which differs in the last bit); real input is cast to float32 and taken as |x|. So the result
+    equals `features` of the same float32 magnitudes bit for bit, NaN and zero segments included."""
     dtype = _check_dtype(dtype)
     x = np.asarray(x)
     if x.ndim == 0 or x.shape[0] == 0:
         raise ConfigError("features input shape", x.shape, "at least one frequency on the first axis")
     n_freqs, tail = x.shape[0], x.shape[1:]
-    starts = segments(n_freqs, n_f)
-    ends = np.append(starts[1:], n_freqs)
+    starts, ends = segment_ends(n_freqs, n_f)
     interleaved = np.iscomplexobj(x)
     flat = np.ascontiguousarray(x, np.complex64 if interleaved else np.float32).reshape(n_freqs, -1)
     out = np.empty((flat.shape[1], n_freqs), np.float32)
@@ -137,8 +145,7 @@ def features_tensor(x, n_f: int = N_F):
     `features`' bit for bit (tests/test_features.py)."""
     import torch
     n_freqs = _n_freqs(x)
-    starts = segments(n_freqs, n_f).tolist()
-    ends = [*starts[1:], n_freqs]
+    starts, ends = (e.tolist() for e in segment_ends(n_freqs, n_f))
     q = x.abs().float()  # Eq. 2; float16 -> float32 is exact
     q = q - q.amin(-1, keepdim=True)  # amin propagates NaN: a NaN anywhere makes the sample NaN
     peak = torch.stack([q[..., a:b].amax(-1) for a, b in zip(starts, ends)], -1)
@@ -169,8 +176,7 @@ def _normalize(x, n_f: int | None, subtract_min: bool, dtype) -> np.ndarray:
     ms). The arithmetic, element by element, is the same float32 (or float64)."""
     dtype = _check_dtype(dtype)
     n_freqs = _n_freqs(x)
-    starts = np.zeros(1, int) if n_f is None else segments(n_freqs, n_f)
-    bounds = list(zip(starts.tolist(), [*starts[1:].tolist(), n_freqs]))
+    bounds = list(zip(*(e.tolist() for e in segment_ends(n_freqs, n_f))))
     x = np.asarray(x)
     rows = x.reshape(-1, n_freqs)
     work = np.float64 if x.dtype in (np.float64, np.complex128) else np.float32
