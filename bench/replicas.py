@@ -4,8 +4,10 @@ The job: modes at 101 frequencies, the field at 30 source depths x 191 ranges, f
 (Eqs. 2-4) of every sample. Both fields are made frequency first, as the engine's modal sum makes
 it, and both take |p| and the features from it in one pass (features_frequency_major); the split
 reports modes + field apart from |p| + features. Generation stores unit-norm |p| instead of
-features (datagen.generation.replica): bench/generate.py times that job, through Ray. pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of
-20 points per wavelength, as the paper's KRAKEN did. Both run in this process, pinned to one core
+features (datagen.generation.replica): bench/generate.py times that job, through Ray.
+
+pykrak (the GPL test oracle, KRAKEN translated to numba) runs KRAKEN's automatic mesh of 20 points
+per wavelength, as the paper's KRAKEN did. Both run in this process, pinned to one core
 with single-threaded BLAS, after a warm-up (numba compile), alternating environment by environment
 over a seeded sample of the Table 2 grid.
 
